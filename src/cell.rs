@@ -19,7 +19,7 @@ pub use error::{CellError, EXPLANATIONS};
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::friction::JointFriction;
-use crate::estimate::{Calibration, FrictionModel, Weights};
+use crate::estimate::{Calibration, FrictionModel, SpeedWeights, Weights};
 use crate::kinematics::DOF;
 use crate::span::Span;
 
@@ -88,6 +88,10 @@ pub struct ArmCalibration {
     pub r_e: Vec<f64>,
     /// Diagonal of `R_F`, `Fx Fy Fz Tx Ty Tz` (N^2, N^2 m^2).
     pub r_f: Vec<f64>,
+    /// Speed dependence of `R_e` (`R_e,i + b_i w(dq_i / speed_i)`); absent in cells
+    /// written before it, which keep the constant `R_e`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_e_speed: Option<SpeedWeights>,
     /// How the calibration went, when known.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fit: Option<CalibrationFit>,
@@ -116,6 +120,7 @@ impl ArmCalibration {
             deadband: c.friction.deadband,
             r_e: c.weights.r_e.to_vec(),
             r_f: c.weights.r_f.to_vec(),
+            r_e_speed: c.speed,
             fit: c.fit.map(|f| CalibrationFit { mass, samples: f.samples, rms_initial: f.rms_initial, rms_final: f.rms_final }),
         }
     }
@@ -130,6 +135,7 @@ impl ArmCalibration {
             arm: self.model.clone(),
             friction: FrictionModel { joints, deadband: self.deadband },
             weights: Weights { r_e, r_f },
+            speed: self.r_e_speed,
             fit: None,
         })
     }
@@ -159,6 +165,9 @@ impl ArmCalibration {
             out.push(("calibration.weights", "a weight is negative or not finite".into(), "R_e and R_F are variances: finite and non-negative"));
         } else if self.r_f.iter().all(|v| *v == 0.0) {
             out.push(("calibration.rF", "all entries are zero".into(), "with R_F = 0 eq. 10.9 estimates no force at all"));
+        }
+        if self.r_e_speed.is_some_and(|s| !s.validate().is_empty()) {
+            out.push(("calibration.rESpeed", "a speed term b is negative or a speed scale is not positive".into(), "b >= 0 (N^2 m^2) and speed > 0 (rad/s), finite"));
         }
         out
     }

@@ -18,9 +18,9 @@ pub mod truth;
 #[cfg(test)]
 mod tests;
 
-pub use calibrate::{calibrate, free_motion_r_e, load_wrench, CalibrationOptions, CalibrationResult, KnownLoadRun, RfStructure};
+pub use calibrate::{calibrate, free_motion_r_e, load_wrench, CalibrationOptions, CalibrationResult, ConstantFit, KnownLoadRun, RfStructure, SpeedFit};
 pub use error::EstimateError;
-pub use estimator::{Estimator, Method, Weights};
+pub use estimator::{Estimator, Method, SpeedProfile, SpeedWeights, Weights};
 pub use friction::{identify, FrictionModel, IdentificationOptions};
 pub use log::{read_log, write_log, JointLog};
 
@@ -81,6 +81,10 @@ pub struct Calibration {
     pub friction: FrictionModel,
     /// Calibrated `R_e`, `R_F` diagonals.
     pub weights: Weights,
+    /// Speed dependence of `R_e`; absent (or all `b` zero) for the constant `R_e` of
+    /// the thesis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<SpeedWeights>,
     /// The calibration run's figures, when known.
     #[serde(default)]
     pub fit: Option<CalibrationResult>,
@@ -94,6 +98,7 @@ impl Calibration {
             vec![EstimateError::Calibration { reason: format!("calibration file does not parse: {e}"), location: crate::span::Span::new(at, at) }]
         })?;
         let mut errors = c.weights.validate();
+        errors.extend(c.speed.iter().flat_map(SpeedWeights::validate));
         let f = &c.friction;
         let coefficients = f.joints.iter().flat_map(|j| [j.positive.coulomb, j.positive.viscous, j.positive.load, j.negative.coulomb, j.negative.viscous, j.negative.load]);
         if !coefficients.chain(std::iter::once(f.deadband)).all(f64::is_finite) {
@@ -106,9 +111,18 @@ impl Calibration {
         }
     }
 
-    /// The calibrated estimator (eq. 10.9) for `arm`.
+    /// The calibrated estimator (eq. 10.9) for `arm`, with the speed-dependent `R_e`
+    /// when the calibration has one.
     pub fn estimator(&self, arm: &crate::kinematics::ArmModel) -> Result<Estimator, Vec<EstimateError>> {
-        Estimator::new(arm, self.friction, Method::Weighted(self.weights))
+        Estimator::new(arm, self.friction, self.method())
+    }
+
+    /// The estimation method the calibration describes.
+    pub fn method(&self) -> Method {
+        match self.speed {
+            Some(s) => Method::SpeedWeighted(self.weights, s),
+            None => Method::Weighted(self.weights),
+        }
     }
 
     /// The pseudo-inverse baseline (eq. 10.8) with the same friction compensation.

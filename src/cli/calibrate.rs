@@ -45,6 +45,10 @@ pub struct Args {
     /// Fit torques too (M = I, eq. 10.16) instead of forces only (M of remark B.3).
     #[arg(long)]
     pub all_components: bool,
+    /// Calibrate a constant R_e (the thesis form) instead of the speed-dependent
+    /// R_e(dq) that trusts a joint's torque less near its standstill.
+    #[arg(long)]
+    pub constant_r_e: bool,
     /// Write the calibration (JSON) here, atomically; stdout by default (unless --cell).
     #[arg(short, long, value_name = "PATH")]
     pub output: Option<PathBuf>,
@@ -87,6 +91,7 @@ fn calibrate_cmd(args: &Args) -> Result<ExitCode, ExitCode> {
             Structure::Diagonal => RfStructure::Diagonal,
         },
         m: if args.all_components { [1.0; 6] } else { CalibrationOptions::default().m },
+        speed: if args.constant_r_e { None } else { CalibrationOptions::default().speed },
         ..CalibrationOptions::default()
     };
     let wrench = load_wrench(args.mass);
@@ -96,7 +101,12 @@ fn calibrate_cmd(args: &Args) -> Result<ExitCode, ExitCode> {
         "calibrated on {} samples ({} singular skipped): RMS force error {:.3} N -> {:.3} N in {} iterations",
         fit.samples, fit.skipped_singular, fit.rms_initial, fit.rms_final, fit.iterations
     );
-    let cal = Calibration { arm: arm.name.clone(), friction, weights: fit.weights, fit: Some(fit) };
+    match (&fit.constant, &fit.speed) {
+        (Some(c), Some(_)) => errln!("speed-dependent R_e kept: {:.3} N with a constant R_e", c.rms_final),
+        (Some(_), None) => errln!("constant R_e kept: a speed-dependent R_e did not lower the error"),
+        _ => {}
+    }
+    let cal = Calibration { arm: arm.name.clone(), friction, weights: fit.weights, speed: fit.speed, fit: Some(fit) };
     let json = serde_json::to_string_pretty(&cal).map_err(|e| {
         errln!("error: cannot serialize the calibration: {e}");
         ExitCode::from(super::EXIT_USAGE)

@@ -70,6 +70,12 @@ fn estimate_cmd(args: &Args) -> Result<ExitCode, ExitCode> {
             r.calibration.rms_final
         );
         out += &comparison_table(&r.heldout);
+        if let (Some(c), Some(_)) = (&r.heldout_constant, &r.calibration.speed) {
+            out += &format!(
+                "constant R_e (thesis form): RMS {:.3} N, peak {:.3} N, {:.2}x better than the baseline\n",
+                c.calibrated.rms, c.calibrated.peak, c.rms_ratio
+            );
+        }
         out += &detection_table(scenario.step_force, &r.detection_calibrated, &r.detection_baseline);
         super::write_output(args.output.as_deref(), out.trim_end())?;
         return Ok(ExitCode::SUCCESS);

@@ -24,7 +24,7 @@ use argmin::solver::quasinewton::LBFGS;
 use nalgebra::{Cholesky, SMatrix, Vector6};
 use serde::{Deserialize, Serialize};
 
-use super::estimator::{manipulability, DEFAULT_MIN_MANIPULABILITY};
+use super::estimator::{manipulability, SpeedProfile, SpeedWeights, DEFAULT_MIN_MANIPULABILITY};
 use super::{EstimateError, FrictionModel, JointSample, Weights, GRAVITY};
 use crate::kinematics::{ArmModel, Jacobian, JointVector, Wrench, DOF};
 use crate::span::Span;
@@ -87,6 +87,40 @@ pub struct CalibrationOptions {
     /// the fit with the lowest cost is kept.
     #[serde(default = "two")]
     pub starts: u32,
+    /// Fit a speed-dependent `R_e(dq)` too ([`SpeedWeights`]), starting from the best
+    /// constant fit; kept only if it lowers the calibration cost. `None` is the thesis
+    /// form (constant `R_e`).
+    #[serde(default)]
+    pub speed: Option<SpeedFit>,
+}
+
+/// How the speed term of `R_e` is fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SpeedFit {
+    /// Shape of the fall-off with speed.
+    pub profile: SpeedProfile,
+    /// One speed scale for all joints (else one per joint).
+    pub shared_speed: bool,
+    /// Starting speed scale (rad/s).
+    pub speed: f64,
+    /// Starting `b` as a multiple of the constant fit's `R_e`; each entry is one start,
+    /// the lowest cost wins.
+    pub b_ratios: [f64; 2],
+}
+
+impl Default for SpeedFit {
+    fn default() -> Self {
+        SpeedFit { profile: SpeedProfile::Lorentzian, shared_speed: true, speed: 0.05, b_ratios: [1.0, 10.0] }
+    }
+}
+
+/// The constant-`R_e` fit, kept beside a speed-dependent one for comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ConstantFit {
+    /// The calibrated constant `R_e`, `R_F` diagonals.
+    pub weights: Weights,
+    /// RMS of the `M`-weighted wrench error on the calibration data.
+    pub rms_final: f64,
 }
 
 fn two() -> u32 {
@@ -108,6 +142,7 @@ impl Default for CalibrationOptions {
             min_manipulability: DEFAULT_MIN_MANIPULABILITY,
             fit_r_e: true,
             starts: 2,
+            speed: Some(SpeedFit::default()),
         }
     }
 }
@@ -115,8 +150,14 @@ impl Default for CalibrationOptions {
 /// The calibrated weights and how the fit went.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CalibrationResult {
-    /// The calibrated `R_e`, `R_F` diagonals.
+    /// The calibrated `R_e`, `R_F` diagonals (with a speed term: `R_e` in sliding).
     pub weights: Weights,
+    /// The calibrated speed term of `R_e`, when it was fitted and lowered the cost.
+    #[serde(default)]
+    pub speed: Option<SpeedWeights>,
+    /// The best constant-`R_e` fit, when a speed term was tried.
+    #[serde(default)]
+    pub constant: Option<ConstantFit>,
     /// RMS of the `M`-weighted wrench error at the initial weights.
     pub rms_initial: f64,
     /// RMS of the `M`-weighted wrench error at the calibrated weights.
@@ -131,11 +172,26 @@ pub struct CalibrationResult {
     pub fixed_component: usize,
 }
 
-/// One precomputed calibration sample: Jacobian and residual torque (eq. 10.16c).
+/// One precomputed calibration sample: Jacobian and residual torque (eq. 10.16c), and
+/// the joint speeds for a speed-dependent `R_e`.
 pub(super) struct Row {
     j: Jacobian,
     tau: JointVector,
     f: Wrench,
+    dq: JointVector,
+}
+
+/// Where the fit of the speed term of `R_e` starts, and how it is parametrized.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct SpeedStart {
+    /// Starting `b` (strictly positive: fitted as `b0 exp(theta)`).
+    pub b: JointVector,
+    /// Starting speed scales.
+    pub speed: JointVector,
+    /// Shape of the fall-off.
+    pub profile: SpeedProfile,
+    /// One speed scale for all joints instead of one per joint.
+    pub shared_speed: bool,
 }
 
 pub(super) struct Problem {
@@ -150,6 +206,9 @@ pub(super) struct Problem {
     fixed: usize,
     /// Parameters of `R_e`: `DOF`, or 0 when `R_e` is held.
     e_params: usize,
+    /// The speed term's start, when it is fitted: `DOF` parameters for `b`, then one
+    /// or `DOF` for the speed scales, after those of `R_e` and `R_F`.
+    speed: Option<SpeedStart>,
     ridge: f64,
     scale: f64,
     cache: RefCell<Option<(Vec<f64>, f64, Vec<f64>)>>,
@@ -157,7 +216,12 @@ pub(super) struct Problem {
 
 impl Row {
     pub(super) fn new(j: Jacobian, tau: JointVector, f: Wrench) -> Row {
-        Row { j, tau, f }
+        Row { j, tau, f, dq: JointVector::zeros() }
+    }
+
+    /// A row at joint speeds `dq`.
+    pub(super) fn at(j: Jacobian, tau: JointVector, f: Wrench, dq: JointVector) -> Row {
+        Row { j, tau, f, dq }
     }
 }
 
@@ -176,10 +240,37 @@ impl Problem {
             groups,
             fixed: fixed.map_or(usize::MAX, |f| group[f.min(5)]),
             e_params: if fixed.is_some() { DOF } else { 0 },
+            speed: None,
             ridge,
             scale: 1.0,
             cache: RefCell::new(None),
         }
+    }
+
+    /// The same problem with the speed term of `R_e` fitted too, from `start`.
+    pub(super) fn with_speed(mut self, start: SpeedStart) -> Problem {
+        self.speed = Some(start);
+        self
+    }
+
+    /// Index of the first speed-term parameter.
+    fn speed_offset(&self) -> usize {
+        self.e_params + self.groups - usize::from(self.fixed < self.groups)
+    }
+
+    /// Parameter index of joint `i`'s speed scale, given a speed term.
+    fn speed_scale_index(&self, shared: bool, i: usize) -> usize {
+        self.speed_offset() + DOF + if shared { 0 } else { i }
+    }
+
+    /// The speed term at `theta` (`b`, speed scales), when it is fitted.
+    pub(super) fn speed_weights(&self, theta: &[f64]) -> Option<(JointVector, JointVector, SpeedProfile)> {
+        let s = self.speed?;
+        let at = |k: usize| theta.get(k).copied().unwrap_or(0.0).exp();
+        let o = self.speed_offset();
+        let b = JointVector::from_fn(|i, _| s.b[i] * at(o + i));
+        let v = JointVector::from_fn(|i, _| s.speed[i] * at(self.speed_scale_index(s.shared_speed, i)));
+        Some((b, v, s.profile))
     }
 
     pub(super) fn weights(&self, theta: &[f64]) -> (JointVector, Vector6<f64>) {
@@ -196,7 +287,7 @@ impl Problem {
 
     /// Number of parameters.
     pub(super) fn dimension(&self) -> usize {
-        self.e_params + self.groups - usize::from(self.fixed < self.groups)
+        self.speed_offset() + self.speed.map_or(0, |s| DOF + if s.shared_speed { 1 } else { DOF })
     }
 
     /// Parameter index of `R_F[j]`, `None` for the fixed group.
@@ -210,15 +301,34 @@ impl Problem {
     }
 
     /// Mean weighted squared error and its gradient in `(R_e, R_F)`; `None` if some
-    /// sample's 7x7 matrix is not definite.
+    /// sample's 7x7 matrix is not definite. Constant `R_e`.
     pub(super) fn data_cost(&self, r_e: &JointVector, r_f: &Vector6<f64>) -> Option<(f64, JointVector, Vector6<f64>)> {
+        self.data_cost_at(r_e, r_f, None).map(|c| (c.cost, c.g_e, c.g_f))
+    }
+
+    /// Mean weighted squared error and its gradient, with `R_e(dq) = r_e + b w(dq / v)`
+    /// per row when `speed = (b, v, profile)` is given. The gradient in `v` is taken in
+    /// `ln v`.
+    pub(super) fn data_cost_at(&self, r_e: &JointVector, r_f: &Vector6<f64>, speed: Option<(JointVector, JointVector, SpeedProfile)>) -> Option<Cost> {
         let n = self.rows.len() as f64;
         let mut cost = 0.0;
         let mut g_e = JointVector::zeros();
         let mut g_f = Vector6::zeros();
+        let mut g_b = JointVector::zeros();
+        let mut g_v = JointVector::zeros();
         for row in self.rows.iter() {
             let rfj = SMatrix::<f64, 6, DOF>::from_fn(|r, c| r_f[r] * row.j[(r, c)]);
             let mut a = row.j.transpose() * rfj;
+            // w and dw/d ln v per joint, when R_e depends on the speed.
+            let mut w = JointVector::zeros();
+            let mut dw = JointVector::zeros();
+            if let Some((b, v, profile)) = &speed {
+                for i in 0..DOF {
+                    let x = row.dq[i] / v[i];
+                    (w[i], dw[i]) = profile.eval(x * x);
+                    a[(i, i)] += b[i] * w[i];
+                }
+            }
             for i in 0..DOF {
                 a[(i, i)] += r_e[i];
             }
@@ -234,9 +344,14 @@ impl Problem {
             let z = chol.solve(&(row.j.transpose() * r_f.component_mul(&g)));
             let jz = row.j * z;
             g_f += u.component_mul(&(g - jz));
-            g_e -= z.component_mul(&y);
+            let ge = z.component_mul(&y);
+            g_e -= ge;
+            if let Some((b, _, _)) = &speed {
+                g_b -= ge.component_mul(&w);
+                g_v -= ge.component_mul(&dw).component_mul(b);
+            }
         }
-        Some((cost / n, g_e / n, g_f / n))
+        Some(Cost { cost: cost / n, g_e: g_e / n, g_f: g_f / n, g_b: g_b / n, g_v: g_v / n })
     }
 
     pub(super) fn evaluate(&self, theta: &[f64]) -> (f64, Vec<f64>) {
@@ -246,8 +361,9 @@ impl Problem {
             }
         }
         let (r_e, r_f) = self.weights(theta);
-        let (cost, grad) = match self.data_cost(&r_e, &r_f) {
-            Some((c, g_e, g_f)) => {
+        let speed = self.speed_weights(theta);
+        let (cost, grad) = match self.data_cost_at(&r_e, &r_f, speed) {
+            Some(Cost { cost: c, g_e, g_f, g_b, g_v }) => {
                 let mut grad = vec![0.0; theta.len()];
                 for i in 0..self.e_params {
                     grad[i] = g_e[i] * r_e[i] / self.scale;
@@ -255,6 +371,17 @@ impl Problem {
                 for j in 0..6 {
                     if let Some(k) = self.f_index(j) {
                         grad[k] += g_f[j] * r_f[j] / self.scale;
+                    }
+                }
+                if let (Some(s), Some((b, _, _))) = (self.speed, speed) {
+                    let o = self.speed_offset();
+                    for i in 0..DOF {
+                        if let Some(g) = grad.get_mut(o + i) {
+                            *g += g_b[i] * b[i] / self.scale;
+                        }
+                        if let Some(g) = grad.get_mut(self.speed_scale_index(s.shared_speed, i)) {
+                            *g += g_v[i] / self.scale;
+                        }
                     }
                 }
                 let mut cost = c / self.scale;
@@ -270,6 +397,17 @@ impl Problem {
         *self.cache.borrow_mut() = Some((theta.to_vec(), cost, grad.clone()));
         (cost, grad)
     }
+}
+
+/// The calibration cost of one parameter set and its gradient in the weights.
+pub(super) struct Cost {
+    pub cost: f64,
+    pub g_e: JointVector,
+    pub g_f: Vector6<f64>,
+    /// Gradient in the speed term's `b`.
+    pub g_b: JointVector,
+    /// Gradient in the speed scales' logarithms, per joint.
+    pub g_v: JointVector,
 }
 
 impl CostFunction for Problem {
@@ -341,7 +479,7 @@ pub fn calibrate(
                 continue;
             }
             load += m.component_mul(&run.wrench.abs());
-            rows.push(Row::new(j, tau, run.wrench));
+            rows.push(Row::at(j, tau, run.wrench, s.dq));
         }
     }
     if rows.is_empty() {
@@ -365,7 +503,7 @@ pub fn calibrate(
     for k in 0..starts {
         let scale = 0.1f64.powi(k as i32);
         let initial = Weights { r_e: opts.initial.r_e.map(|v| v * scale), r_f: opts.initial.r_f };
-        let fit = fit_from(&rows, opts, &initial, held)?;
+        let fit = fit_from(&rows, opts, &initial, held, None)?;
         if k == 0 {
             rms_initial = fit.rms_initial;
         }
@@ -377,26 +515,50 @@ pub fn calibrate(
     let Some(best) = best else {
         return Err(vec![EstimateError::Calibration { reason: "no calibration start".into(), location: Span::default() }]);
     };
-    let (weights, rms_final) = (best.weights, best.rms_final);
-    Ok(CalibrationResult { weights, rms_initial, rms_final, iterations, samples, skipped_singular: skipped, fixed_component: fixed })
+    let constant = ConstantFit { weights: best.weights, rms_final: best.rms_final };
+    let mut chosen = best;
+    if let Some(sf) = &opts.speed {
+        // From the constant optimum: R_e(dq) = R_e + b w(dq / v) with b > 0 to start.
+        for ratio in sf.b_ratios {
+            let start = SpeedStart {
+                b: JointVector::from(constant.weights.r_e) * ratio.max(1e-6),
+                speed: JointVector::repeat(sf.speed),
+                profile: sf.profile,
+                shared_speed: sf.shared_speed,
+            };
+            let fit = fit_from(&rows, opts, &constant.weights, held, Some(start))?;
+            iterations += fit.iterations;
+            if fit.rms_final < chosen.rms_final {
+                chosen = fit;
+            }
+        }
+    }
+    let (weights, rms_final, speed) = (chosen.weights, chosen.rms_final, chosen.speed);
+    let constant = opts.speed.map(|_| constant);
+    Ok(CalibrationResult { weights, speed, constant, rms_initial, rms_final, iterations, samples, skipped_singular: skipped, fixed_component: fixed })
 }
 
 /// One L-BFGS run of the calibration.
 struct Fit {
     weights: Weights,
+    speed: Option<SpeedWeights>,
     rms_initial: f64,
     rms_final: f64,
     iterations: u64,
 }
 
 /// Minimizes eq. B.4 over `rows` from the weights `initial`.
-fn fit_from(rows: &Rc<Vec<Row>>, opts: &CalibrationOptions, initial: &Weights, held: Option<usize>) -> Result<Fit, Vec<EstimateError>> {
-    let mut problem = Problem::with_r_e(Vec::new(), opts.m, initial, opts.structure, held, opts.ridge);
-    problem.rows = Rc::clone(rows);
+fn fit_from(rows: &Rc<Vec<Row>>, opts: &CalibrationOptions, initial: &Weights, held: Option<usize>, speed: Option<SpeedStart>) -> Result<Fit, Vec<EstimateError>> {
+    let view = || {
+        let mut p = Problem::with_r_e(Vec::new(), opts.m, initial, opts.structure, held, opts.ridge);
+        p.rows = Rc::clone(rows);
+        p.speed = speed;
+        p
+    };
+    let mut problem = view();
     // A second view of the same data, to evaluate the result after the executor has
     // consumed the problem.
-    let mut check = Problem::with_r_e(Vec::new(), opts.m, initial, opts.structure, held, opts.ridge);
-    check.rows = Rc::clone(rows);
+    let check = view();
     let theta0 = vec![0.0; problem.dimension()];
     let (c0, _) = problem.evaluate(&theta0);
     if !c0.is_finite() {
@@ -417,7 +579,9 @@ fn fit_from(rows: &Rc<Vec<Row>>, opts: &CalibrationOptions, initial: &Weights, h
     let state = result.state();
     let theta = state.get_best_param().cloned().unwrap_or(theta0);
     let (r_e, r_f) = check.weights(&theta);
-    let rms_final = check.data_cost(&r_e, &r_f).map_or(f64::INFINITY, |c| c.0.sqrt());
+    let sw = check.speed_weights(&theta);
+    let rms_final = check.data_cost_at(&r_e, &r_f, sw).map_or(f64::INFINITY, |c| c.cost.sqrt());
     let weights = Weights { r_e: std::array::from_fn(|i| r_e[i]), r_f: std::array::from_fn(|i| r_f[i]) };
-    Ok(Fit { weights, rms_initial: c0.sqrt(), rms_final, iterations: state.get_iter() })
+    let speed = sw.map(|(b, v, profile)| SpeedWeights { b: std::array::from_fn(|i| b[i]), speed: std::array::from_fn(|i| v[i]), profile });
+    Ok(Fit { weights, speed, rms_initial: c0.sqrt(), rms_final, iterations: state.get_iter() })
 }

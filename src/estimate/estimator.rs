@@ -1,6 +1,14 @@
 //! The online estimate: eq. 10.9 with calibrated diagonal weights, the pseudo-inverse
 //! baseline eq. 10.8, and the Woodbury form B.3. Fixed-size nalgebra types only, so one
 //! estimate allocates nothing.
+//!
+//! `R_e` may depend on the joint speeds ([`SpeedWeights`]): the thesis models the joint
+//! torque disturbance `e` as a random variable whose major part is the friction
+//! compensation error (10.3.1), and that error is far larger near standstill (static
+//! friction, the Stribeck region and the sign switch of eq. 10.10) than in sliding. The
+//! covariance of `e` given the state is then `R_e(dq)`, still diagonal and positive
+//! semi-definite in every sample, with constant calibrated parameters. Near a reversal
+//! of joint i its torque is trusted less and the other joints carry the estimate.
 
 use nalgebra::{Cholesky, SMatrix, Vector6};
 use serde::{Deserialize, Serialize};
@@ -36,11 +44,85 @@ impl Weights {
     }
 }
 
+/// Shape of the speed dependence `w(x)`, `x = dq_i / speed_i`: 1 at standstill,
+/// falling to 0 in sliding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedProfile {
+    /// `w = 1 / (1 + x^2)`: one division per joint, heavy tails.
+    #[default]
+    Lorentzian,
+    /// `w = exp(-x^2)`, the shape of the Stribeck term itself.
+    Gaussian,
+}
+
+impl SpeedProfile {
+    /// `w(x)` for `x2 = x^2`, and `d w / d ln(speed)`.
+    #[inline]
+    pub fn eval(self, x2: f64) -> (f64, f64) {
+        match self {
+            SpeedProfile::Lorentzian => {
+                let w = 1.0 / (1.0 + x2);
+                (w, 2.0 * x2 * w * w)
+            }
+            SpeedProfile::Gaussian => {
+                let w = (-x2).exp();
+                (w, 2.0 * x2 * w)
+            }
+        }
+    }
+}
+
+/// Speed dependence of `R_e`: `R_e,i(dq) = r_e[i] + b[i] w(dq_i / speed[i])`, with
+/// `r_e` the [`Weights`] diagonal (the variance in sliding) and `b` the extra variance
+/// at standstill (N^2 m^2). `b = 0` is the constant-`R_e` estimator exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedWeights {
+    /// Extra variance at standstill per joint, at least 0.
+    pub b: [f64; DOF],
+    /// Speed scale per joint (rad/s), positive.
+    pub speed: [f64; DOF],
+    /// Shape of the fall-off.
+    #[serde(default)]
+    pub profile: SpeedProfile,
+}
+
+impl SpeedWeights {
+    /// No speed dependence (`b = 0`).
+    pub fn none() -> SpeedWeights {
+        SpeedWeights { b: [0.0; DOF], speed: [0.05; DOF], profile: SpeedProfile::default() }
+    }
+
+    /// Every entry that is negative or not finite, and speeds that are not positive.
+    pub fn validate(&self) -> Vec<EstimateError> {
+        let b = self.b.iter().enumerate().filter(|(_, v)| !(v.is_finite() && **v >= 0.0)).map(|(i, v)| (format!("R_e speed term b[{}]", i + 1), *v));
+        let s = self.speed.iter().enumerate().filter(|(_, v)| !(v.is_finite() && **v > 0.0)).map(|(i, v)| (format!("R_e speed scale[{}]", i + 1), *v));
+        b.chain(s).map(|(what, value)| EstimateError::BadWeight { what, value, location: Span::default() }).collect()
+    }
+
+    /// Whether every `b` is zero (the constant-`R_e` estimator).
+    pub fn is_none(&self) -> bool {
+        self.b.iter().all(|v| *v == 0.0)
+    }
+
+    /// `R_e(dq)` for the constant part `r_e`.
+    #[inline]
+    pub fn r_e_at(&self, r_e: &JointVector, dq: &JointVector) -> JointVector {
+        JointVector::from_fn(|i, _| {
+            let x = dq[i] / self.speed[i];
+            r_e[i] + self.b[i] * self.profile.eval(x * x).0
+        })
+    }
+}
+
 /// Which estimation equation an [`Estimator`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Method {
-    /// Eq. 10.9 with the given weights.
+    /// Eq. 10.9 with the given constant weights (the thesis form).
     Weighted(Weights),
+    /// Eq. 10.9 with `R_e(dq)`: the weights' `r_e` plus the speed term, per sample.
+    SpeedWeighted(Weights, SpeedWeights),
     /// The pseudo-inverse baseline eq. 10.8.
     PseudoInverse,
 }
@@ -59,6 +141,8 @@ pub struct Estimator {
     /// `R_e^-1`, `R_F^-1` for the Woodbury form (B.3), when both are invertible.
     inverse: Option<(JointVector, Vector6<f64>)>,
     weighted: bool,
+    /// The speed term of `R_e`, when some `b` is not zero.
+    speed: Option<SpeedTerm>,
     min_manipulability: f64,
 }
 
@@ -66,21 +150,45 @@ impl Estimator {
     /// An estimator for `arm` with friction compensation `friction`. Weights are
     /// validated (finite, non-negative).
     pub fn new(arm: &ArmModel, friction: FrictionModel, method: Method) -> Result<Estimator, Vec<EstimateError>> {
-        let (r_e, r_f, weighted) = match method {
+        let (r_e, r_f, weighted, speed) = match method {
             Method::Weighted(w) => {
                 let errors = w.validate();
                 if !errors.is_empty() {
                     return Err(errors);
                 }
-                (JointVector::from(w.r_e), Vector6::from(w.r_f), true)
+                (JointVector::from(w.r_e), Vector6::from(w.r_f), true, None)
             }
-            Method::PseudoInverse => (JointVector::zeros(), Vector6::repeat(1.0), false),
+            Method::SpeedWeighted(w, s) => {
+                let mut errors = w.validate();
+                errors.extend(s.validate());
+                if !errors.is_empty() {
+                    return Err(errors);
+                }
+                (JointVector::from(w.r_e), Vector6::from(w.r_f), true, (!s.is_none()).then(|| SpeedTerm::new(&s)))
+            }
+            Method::PseudoInverse => (JointVector::zeros(), Vector6::repeat(1.0), false, None),
         };
         let inv_e = r_e.map(|v| 1.0 / v);
         let inv_f = r_f.map(|v| 1.0 / v);
         let invertible = inv_e.iter().chain(inv_f.iter()).all(|v| v.is_finite() && *v > 0.0);
         let inverse = (weighted && invertible).then_some((inv_e, inv_f));
-        Ok(Estimator { chain: arm.chain(), friction, r_e, r_f, inverse, weighted, min_manipulability: DEFAULT_MIN_MANIPULABILITY })
+        Ok(Estimator { chain: arm.chain(), friction, r_e, r_f, inverse, weighted, speed, min_manipulability: DEFAULT_MIN_MANIPULABILITY })
+    }
+
+    /// `R_e` for joint speeds `dq` (constant unless the estimator has a speed term);
+    /// the pseudo-inverse baseline has none (zeros).
+    #[inline]
+    pub fn r_e_at(&self, dq: &JointVector) -> JointVector {
+        match &self.speed {
+            Some(t) => t.r_e_at(&self.r_e, dq),
+            None => self.r_e,
+        }
+    }
+
+    /// Whether `R_e` depends on the joint speeds (a cache of the estimate's gain must
+    /// then key on `dq` as well as `q`).
+    pub fn is_speed_dependent(&self) -> bool {
+        self.speed.is_some()
     }
 
     /// The same estimator with another singularity threshold.
@@ -117,19 +225,36 @@ impl Estimator {
             }
         }
         let j = self.chain.jacobian(&s.q);
-        self.estimate_with_jacobian(&j, &self.residual(s))
+        self.estimate_with_jacobian_at(&j, &self.residual(s), &s.dq)
     }
 
-    /// Eq. 10.9 or 10.8 for a given Jacobian and residual torque, with the singularity check.
+    /// Eq. 10.9 or 10.8 for a given Jacobian and residual torque, with the singularity
+    /// check, and `R_e` at standstill (`dq = 0`; the same as any `dq` when `R_e` is
+    /// constant, see [`Estimator::is_speed_dependent`]).
     #[inline]
     pub fn estimate_with_jacobian(&self, j: &Jacobian, tau_bar: &JointVector) -> Result<Wrench, EstimateError> {
+        self.estimate_with_jacobian_at(j, tau_bar, &JointVector::zeros())
+    }
+
+    /// Eq. 10.9 or 10.8 for a given Jacobian, residual torque and joint speeds `dq`
+    /// (which set `R_e(dq)`), with the singularity check.
+    #[inline]
+    pub fn estimate_with_jacobian_at(&self, j: &Jacobian, tau_bar: &JointVector, dq: &JointVector) -> Result<Wrench, EstimateError> {
         let jjt = j * j.transpose();
         let chol = Cholesky::new(jjt);
         let w = chol.as_ref().map_or(0.0, |c| c.l_dirty().diagonal().product());
         if !(w >= self.min_manipulability) {
             return Err(EstimateError::Singular { manipulability: w, threshold: self.min_manipulability, location: Span::default() });
         }
-        let f = if let Some((inv_e, inv_f)) = &self.inverse {
+        let f = if let Some(term) = &self.speed {
+            let r_e = term.r_e_at(&self.r_e, dq);
+            let inv_e = r_e.map(|v| 1.0 / v);
+            match &self.inverse {
+                // R_e(dq) >= R_e(sliding) > 0: B.3 with this sample's R_e^-1.
+                Some((_, inv_f)) if inv_e.iter().all(|v| v.is_finite()) => woodbury_inverted(j, inv_f, &inv_e, tau_bar)?,
+                _ => weighted(j, &self.r_f, &r_e, tau_bar)?,
+            }
+        } else if let Some((inv_e, inv_f)) = &self.inverse {
             // Eq. 10.9 through B.3: a 6x6 instead of a 7x7 factorization, with the
             // weight inverses computed once.
             woodbury_inverted(j, inv_f, inv_e, tau_bar)?
@@ -148,6 +273,28 @@ impl Estimator {
         } else {
             Err(EstimateError::DegenerateWeights { location: Span::default() })
         }
+    }
+}
+
+/// The speed term as the online estimate uses it: `1 / speed` precomputed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SpeedTerm {
+    b: JointVector,
+    inv_speed: JointVector,
+    profile: SpeedProfile,
+}
+
+impl SpeedTerm {
+    fn new(s: &SpeedWeights) -> SpeedTerm {
+        SpeedTerm { b: JointVector::from(s.b), inv_speed: JointVector::from(s.speed.map(|v| 1.0 / v)), profile: s.profile }
+    }
+
+    #[inline]
+    fn r_e_at(&self, r_e: &JointVector, dq: &JointVector) -> JointVector {
+        JointVector::from_fn(|i, _| {
+            let x = dq[i] * self.inv_speed[i];
+            r_e[i] + self.b[i] * self.profile.eval(x * x).0
+        })
     }
 }
 

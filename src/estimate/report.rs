@@ -8,7 +8,7 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use super::calibrate::{calibrate, free_motion_r_e, load_wrench, CalibrationOptions, CalibrationResult, KnownLoadRun, RfStructure};
+use super::calibrate::{calibrate, free_motion_r_e, load_wrench, CalibrationOptions, CalibrationResult, KnownLoadRun, RfStructure, SpeedFit};
 use super::friction::{identify, FrictionModel, IdentificationOptions};
 use super::truth::{simulate_run, Excitation, TruthModel};
 use super::{EstimateError, Estimator, JointSample, Method};
@@ -137,6 +137,9 @@ pub struct Scenario {
     /// Fit `R_e` in the calibration (else it stays at its start).
     #[serde(default = "yes")]
     pub fit_r_e: bool,
+    /// Fit a speed-dependent `R_e(dq)` (`None`: the constant `R_e` of the thesis).
+    #[serde(default)]
+    pub speed: Option<SpeedFit>,
 }
 
 fn yes() -> bool {
@@ -162,6 +165,7 @@ impl Default for Scenario {
             heldout_amplitude: 0.4,
             r_e_from_free_run: true,
             fit_r_e: true,
+            speed: CalibrationOptions::default().speed,
         }
     }
 }
@@ -181,6 +185,14 @@ pub struct ProcedureReport {
     pub detection_calibrated: Vec<Detection>,
     /// Contact step detection per threshold, baseline.
     pub detection_baseline: Vec<Detection>,
+    /// Held-out comparison of the constant-`R_e` fit, when a speed-dependent one was
+    /// tried.
+    #[serde(default)]
+    pub heldout_constant: Option<Comparison>,
+    /// Contact step detection of the constant-`R_e` fit, when a speed-dependent one
+    /// was tried.
+    #[serde(default)]
+    pub detection_constant: Option<Vec<Detection>>,
 }
 
 /// Centre of the simulated runs: the Panda's "ready" pose, gripper pointing down.
@@ -245,6 +257,7 @@ pub fn run_procedure_with(mut truth: TruthModel, scenario: &Scenario, thresholds
         structure: scenario.structure,
         m: scenario.m,
         fit_r_e: scenario.fit_r_e,
+        speed: scenario.speed,
         ..CalibrationOptions::default()
     };
     if scenario.r_e_from_free_run {
@@ -258,7 +271,12 @@ pub fn run_procedure_with(mut truth: TruthModel, scenario: &Scenario, thresholds
     }
     let calibration = calibrate(&arm, &friction, &runs, &opts)?;
 
-    let calibrated = Estimator::new(&arm, friction, Method::Weighted(calibration.weights))?;
+    let method = match calibration.speed {
+        Some(s) => Method::SpeedWeighted(calibration.weights, s),
+        None => Method::Weighted(calibration.weights),
+    };
+    let calibrated = Estimator::new(&arm, friction, method)?;
+    let constant = calibration.constant.map(|c| Estimator::new(&arm, friction, Method::Weighted(c.weights))).transpose()?;
     let baseline = Estimator::new(&arm, friction, Method::PseudoInverse)?;
 
     // Held-out contact data on a third trajectory.
@@ -266,6 +284,7 @@ pub fn run_procedure_with(mut truth: TruthModel, scenario: &Scenario, thresholds
     let wrenches = contact_episodes(scenario.heldout_cycles, dt, seed.wrapping_add(4));
     let held_run = simulate_run(&mut truth, &held, scenario.heldout_cycles, dt, |k, _| wrenches.get(k).copied().unwrap_or_else(Wrench::zeros));
     let heldout = compare(&calibrated, &baseline, &held_run, &wrenches).map_err(at)?;
+    let heldout_constant = constant.as_ref().map(|c| compare(c, &baseline, &held_run, &wrenches)).transpose().map_err(at)?;
 
     // Contact step during a slow guarded approach (joints at 0.02-0.1 rad/s, no reversal).
     let slow = Excitation::linear(&centre, 0.02, 0.1, seed.wrapping_add(5));
@@ -275,5 +294,6 @@ pub fn run_procedure_with(mut truth: TruthModel, scenario: &Scenario, thresholds
     let z = Vector3::z();
     let detection_calibrated = detection(&calibrated, &step_run, step_at, &z, thresholds).map_err(at)?;
     let detection_baseline = detection(&baseline, &step_run, step_at, &z, thresholds).map_err(at)?;
-    Ok(ProcedureReport { scenario: *scenario, friction, calibration, heldout, detection_calibrated, detection_baseline })
+    let detection_constant = constant.as_ref().map(|c| detection(c, &step_run, step_at, &z, thresholds)).transpose().map_err(at)?;
+    Ok(ProcedureReport { scenario: *scenario, friction, calibration, heldout, detection_calibrated, detection_baseline, heldout_constant, detection_constant })
 }

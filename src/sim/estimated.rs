@@ -108,7 +108,7 @@ pub fn nominal_calibration(model: &ArmModel) -> Calibration {
             j.negative = line_fit(|v| f.torque(v), -1.0, -0.05);
         }
     }
-    Calibration { arm: model.name.clone(), friction, weights: CalibrationOptions::default().initial, fit: None }
+    Calibration { arm: model.name.clone(), friction, weights: CalibrationOptions::default().initial, speed: None, fit: None }
 }
 
 /// Least-squares line `c + b v` through `f` sampled on `[lo, hi]`.
