@@ -14,6 +14,12 @@
 //! default [`RfStructure::Isotropic`] therefore shares one variance between the three
 //! forces and one between the three torques (a prior that does not prefer a contact
 //! direction in the base frame); [`RfStructure::Diagonal`] is the literal eq. 10.16.
+//!
+//! The speed-dependent `R_e(dq) = R_e + b w(dq / v)` ([`SpeedWeights`]) is fitted by
+//! the same cost on the same run, after the constant fit and starting from it: `b` and
+//! `v` are log-parameters too (so `b >= 0`, `v > 0`), and the per-row `R_e` only adds
+//! the chain rule through `w`. It is kept only if it lowers the calibration cost, so
+//! the default calibration is never worse on its own data than the thesis form.
 
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -215,6 +221,7 @@ pub(super) struct Problem {
 }
 
 impl Row {
+    #[cfg(test)]
     pub(super) fn new(j: Jacobian, tau: JointVector, f: Wrench) -> Row {
         Row { j, tau, f, dq: JointVector::zeros() }
     }
@@ -248,6 +255,7 @@ impl Problem {
     }
 
     /// The same problem with the speed term of `R_e` fitted too, from `start`.
+    #[cfg(test)]
     pub(super) fn with_speed(mut self, start: SpeedStart) -> Problem {
         self.speed = Some(start);
         self
@@ -302,6 +310,7 @@ impl Problem {
 
     /// Mean weighted squared error and its gradient in `(R_e, R_F)`; `None` if some
     /// sample's 7x7 matrix is not definite. Constant `R_e`.
+    #[cfg(test)]
     pub(super) fn data_cost(&self, r_e: &JointVector, r_f: &Vector6<f64>) -> Option<(f64, JointVector, Vector6<f64>)> {
         self.data_cost_at(r_e, r_f, None).map(|c| (c.cost, c.g_e, c.g_f))
     }

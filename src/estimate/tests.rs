@@ -2,7 +2,7 @@ use nalgebra::{Vector3, Vector6};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
-use super::calibrate::{free_motion_r_e, Problem, RfStructure, Row};
+use super::calibrate::{free_motion_r_e, Problem, RfStructure, Row, SpeedStart};
 use super::estimator::{manipulability, pseudo_inverse, weighted, woodbury};
 use super::friction::{Branch, JointFriction};
 use super::report::{detection, ready_pose, run_procedure, Scenario};
@@ -348,9 +348,9 @@ fn detection_counts_delay_and_false_alarms() {
 fn calibrated_estimator_beats_the_pseudo_inverse_on_held_out_contacts() {
     // The chapter 10 procedure end to end on the simulated Panda, small enough for a
     // debug-build test. The target is 2x; on this truth model the full-size run
-    // (benches/estimate.rs, BENCHMARKS.md) reaches 1.71x. At this size (1,500
-    // calibration samples) the fit is much weaker (about 1.12x for seed 7), so only
-    // "better than the baseline" is asserted here.
+    // (benches/estimate.rs, BENCHMARKS.md) reaches it with the speed-dependent R_e
+    // (1.71x with a constant R_e). At this size (1,500 calibration samples) the fit is
+    // much weaker, so only "better than the baseline" is asserted here.
     let scenario = Scenario { free_cycles: 2500, calibration_cycles: 1500, heldout_cycles: 1500, step_cycles: 200, max_iterations: 60, ..Scenario::default() };
     let r = run_procedure(&scenario, &[0.8]).unwrap();
     assert!(r.calibration.rms_final < 0.8 * r.calibration.rms_initial, "{:?}", r.calibration);
@@ -554,4 +554,206 @@ fn load_dependent_identification_recovers_the_load_term() {
     let worst = |m: &FrictionModel| run.iter().map(|s| (s.tau_tilde() - m.compensation(s)).amax()).fold(0.0, f64::max);
     assert!(worst(&model) < 1e-9, "{}", worst(&model));
     assert!(worst(&plain) > 0.1, "{}", worst(&plain));
+}
+
+fn random_speed_weights(rng: &mut Pcg64, profile: SpeedProfile) -> SpeedWeights {
+    SpeedWeights {
+        b: std::array::from_fn(|_| rng.random_range(0.0..0.5)),
+        speed: std::array::from_fn(|_| rng.random_range(0.005..0.2)),
+        profile,
+    }
+}
+
+#[test]
+fn speed_dependent_r_e_is_diagonal_psd_and_largest_at_standstill() {
+    let mut rng = Pcg64::seed_from_u64(41);
+    for profile in [SpeedProfile::Lorentzian, SpeedProfile::Gaussian] {
+        for _ in 0..50 {
+            let s = random_speed_weights(&mut rng, profile);
+            let r_e = JointVector::from_fn(|_, _| rng.random_range(0.0..0.1));
+            let standstill = s.r_e_at(&r_e, &JointVector::zeros());
+            for i in 0..DOF {
+                assert!((standstill[i] - (r_e[i] + s.b[i])).abs() < 1e-15, "w(0) = 1");
+            }
+            let dq = JointVector::from_fn(|_, _| rng.random_range(-2.0..2.0));
+            let at = s.r_e_at(&r_e, &dq);
+            let faster = s.r_e_at(&r_e, &(dq * 2.0));
+            for i in 0..DOF {
+                // Between the sliding variance and the standstill variance, falling with |dq|.
+                assert!(at[i] >= r_e[i] && at[i] <= standstill[i], "joint {i}: {} not in [{}, {}]", at[i], r_e[i], standstill[i]);
+                assert!(faster[i] <= at[i]);
+                // Symmetric in the speed's sign.
+                assert_eq!(s.r_e_at(&r_e, &(-dq))[i], at[i]);
+            }
+        }
+        // Far from standstill the speed term vanishes.
+        let s = SpeedWeights { b: [1.0; DOF], speed: [0.01; DOF], profile };
+        let r = s.r_e_at(&JointVector::repeat(0.02), &JointVector::repeat(100.0));
+        assert!(r.iter().all(|v| (v - 0.02).abs() < 1e-7), "{r:?}");
+    }
+}
+
+#[test]
+fn zero_b_reproduces_the_constant_estimator_exactly() {
+    let arm = ArmModel::panda();
+    let mut rng = Pcg64::seed_from_u64(42);
+    let friction = FrictionModel { joints: [JointFriction { positive: Branch { coulomb: 0.3, viscous: 0.1, load: 0.0 }, negative: Branch { coulomb: -0.3, viscous: 0.1, load: 0.0 } }; DOF], deadband: 1e-3 };
+    for w in [
+        Weights { r_e: [0.02, 0.05, 0.01, 0.03, 0.2, 0.1, 0.4], r_f: [1.0, 1.0, 1.0, 0.1, 0.1, 0.1] },
+        Weights { r_e: [0.02, 0.0, 0.01, 0.03, 0.2, 0.1, 0.4], r_f: [1.0, 1.0, 1.0, 0.0, 0.0, 0.0] },
+    ] {
+        let constant = Estimator::new(&arm, friction, Method::Weighted(w)).unwrap();
+        let speed = Estimator::new(&arm, friction, Method::SpeedWeighted(w, SpeedWeights { b: [0.0; DOF], speed: [0.03; DOF], profile: SpeedProfile::Lorentzian })).unwrap();
+        assert!(!speed.is_speed_dependent());
+        for _ in 0..50 {
+            let s = sample_at(random_config(&mut rng), JointVector::from_fn(|_, _| rng.random_range(-0.2..0.2)), JointVector::from_fn(|_, _| rng.random_range(-3.0..3.0)));
+            // Bit for bit, errors (a near-singular random pose) included.
+            assert_eq!(format!("{:?}", speed.estimate(&s)), format!("{:?}", constant.estimate(&s)));
+        }
+    }
+    // The same through a calibration file: no `speed`, or all b zero.
+    let text = serde_json::to_string(&Calibration { arm: "franka_panda".into(), friction, weights: CalibrationOptions::default().initial, speed: None, fit: None }).unwrap();
+    assert!(!text.contains("speed"), "an absent speed term is not written: {text}");
+    let cal = Calibration::from_json(&text).unwrap();
+    assert_eq!(cal.method(), Method::Weighted(cal.weights));
+}
+
+#[test]
+fn speed_dependent_estimate_is_eq_10_9_with_the_samples_r_e() {
+    // Per sample the estimate is eq. 10.9 with R_e(dq): the Woodbury path (B.3, all
+    // weights positive) and the 7x7 path (a zero R_e entry, b > 0 there) both agree
+    // with it, and R_F = I, R_e(dq) -> 0 still gives the pseudo-inverse (remark B.1).
+    let arm = ArmModel::panda();
+    let mut rng = Pcg64::seed_from_u64(43);
+    for profile in [SpeedProfile::Lorentzian, SpeedProfile::Gaussian] {
+        for w in [
+            Weights { r_e: [0.02, 0.05, 0.01, 0.03, 0.2, 0.1, 0.4], r_f: [1.0, 2.0, 3.0, 0.1, 0.2, 0.3] },
+            Weights { r_e: [0.02, 0.0, 0.01, 0.03, 0.2, 0.1, 0.4], r_f: [1.0, 2.0, 3.0, 0.0, 0.0, 0.0] },
+        ] {
+            let s = random_speed_weights(&mut rng, profile);
+            let est = Estimator::new(&arm, FrictionModel::default(), Method::SpeedWeighted(w, s)).unwrap();
+            assert!(est.is_speed_dependent());
+            for _ in 0..30 {
+                let q = random_config(&mut rng);
+                let dq = JointVector::from_fn(|_, _| rng.random_range(-0.3..0.3));
+                let tau = JointVector::from_fn(|_, _| rng.random_range(-3.0..3.0));
+                let r_e = s.r_e_at(&JointVector::from(w.r_e), &dq);
+                assert!((est.r_e_at(&dq) - r_e).amax() < 1e-12);
+                let want = weighted(&jacobian(&q), &Vector6::from(w.r_f), &r_e, &tau).unwrap();
+                let got = est.estimate(&sample_at(q, dq, tau)).unwrap();
+                assert!((got - want).norm() < 1e-9 * want.norm().max(1.0), "{got:?} vs {want:?}");
+                // Speed matters: the constant-R_e estimate differs.
+                let constant = weighted(&jacobian(&q), &Vector6::from(w.r_f), &JointVector::from(w.r_e), &tau).unwrap();
+                assert!((constant - want).norm() > 1e-9);
+            }
+        }
+    }
+    let q = ready_pose();
+    let tau = JointVector::from_column_slice(&[0.3, -1.2, 0.4, 2.0, -0.1, 0.5, 0.05]);
+    // Remark B.1 needs R_e(dq) proportional to I: equal speed magnitudes (signs mixed).
+    let dq = JointVector::from_column_slice(&[0.02, -0.02, 0.02, 0.02, -0.02, -0.02, 0.02]);
+    let pinv = pseudo_inverse(&jacobian(&q), &tau).unwrap();
+    let mut previous = f64::INFINITY;
+    for eps in [1e-2, 1e-4, 1e-6, 1e-8] {
+        let s = SpeedWeights { b: [3.0 * eps; DOF], speed: [0.03; DOF], profile: SpeedProfile::Lorentzian };
+        let est = Estimator::new(&arm, FrictionModel::default(), Method::SpeedWeighted(Weights { r_e: [eps; DOF], r_f: [1.0; 6] }, s)).unwrap();
+        let d = (est.estimate(&sample_at(q, dq, tau)).unwrap() - pinv).norm();
+        assert!(d < previous, "not converging at eps {eps}: {d}");
+        previous = d;
+    }
+    assert!(previous < 1e-5 * pinv.norm(), "{previous}");
+}
+
+#[test]
+fn bad_speed_terms_are_rejected() {
+    let w = CalibrationOptions::default().initial;
+    let mut s = SpeedWeights::none();
+    s.b[1] = -0.1;
+    s.speed[4] = 0.0;
+    let errs = Estimator::new(&ArmModel::panda(), FrictionModel::default(), Method::SpeedWeighted(w, s)).unwrap_err();
+    assert_eq!(errs.len(), 2, "{errs:?}");
+    assert!(matches!(&errs[0], EstimateError::BadWeight { what, .. } if what == "R_e speed term b[2]"));
+    assert!(matches!(&errs[1], EstimateError::BadWeight { what, .. } if what == "R_e speed scale[5]"));
+    let cal = Calibration { arm: "franka_panda".into(), friction: FrictionModel::default(), weights: w, speed: Some(s), fit: None };
+    let errs = Calibration::from_json(&serde_json::to_string(&cal).unwrap()).unwrap_err();
+    assert_eq!(errs.len(), 2, "{errs:?}");
+}
+
+#[test]
+fn calibration_gradient_with_a_speed_term_matches_finite_differences() {
+    let mut rng = Pcg64::seed_from_u64(44);
+    let rows: Vec<(Jacobian, JointVector, Wrench, JointVector)> = (0..30)
+        .map(|_| {
+            let q = random_config(&mut rng);
+            let j = jacobian(&q);
+            let f = Wrench::new(0.0, 0.0, -9.81, 0.0, 0.0, 0.0);
+            let dq = JointVector::from_fn(|_, _| rng.random_range(-0.15..0.15));
+            // Larger disturbances near standstill, as with Stribeck friction.
+            let tau = j.transpose() * f + JointVector::from_fn(|i, _| rng.random_range(-0.1..0.1) * (1.0 + 3.0 * (-(dq[i] / 0.03).powi(2)).exp()));
+            (j, tau, f, dq)
+        })
+        .collect();
+    for profile in [SpeedProfile::Lorentzian, SpeedProfile::Gaussian] {
+        for (shared_speed, fixed) in [(true, Some(2)), (false, Some(2)), (true, None)] {
+            let start = SpeedStart { b: JointVector::repeat(0.02), speed: JointVector::repeat(0.04), profile, shared_speed };
+            let p = Problem::with_r_e(rows.iter().map(|r| Row::at(r.0, r.1, r.2, r.3)).collect(), [1.0, 1.0, 1.0, 0.2, 0.2, 0.2], &CalibrationOptions::default().initial, RfStructure::Isotropic, fixed, 1e-3).with_speed(start);
+            let constant_part = if fixed.is_some() { DOF + 1 } else { 2 };
+            assert_eq!(p.dimension(), constant_part + DOF + if shared_speed { 1 } else { DOF });
+            let theta: Vec<f64> = (0..p.dimension()).map(|k| 0.3 * ((k as f64) * 1.7).sin()).collect();
+            let (_, grad) = p.evaluate(&theta);
+            for k in 0..theta.len() {
+                let h = 1e-6;
+                let mut tp = theta.clone();
+                let mut tm = theta.clone();
+                tp[k] += h;
+                tm[k] -= h;
+                let numeric = (p.evaluate(&tp).0 - p.evaluate(&tm).0) / (2.0 * h);
+                assert!((numeric - grad[k]).abs() < 1e-6 * (1.0 + numeric.abs()), "{profile:?} shared {shared_speed} param {k}: {numeric} vs {}", grad[k]);
+            }
+        }
+    }
+    // With b = 0 the speed-term cost is the constant cost.
+    let plain = Problem::with_r_e(rows.iter().map(|r| Row::at(r.0, r.1, r.2, r.3)).collect(), [1.0; 6], &CalibrationOptions::default().initial, RfStructure::Isotropic, Some(2), 0.0);
+    let (r_e, r_f) = plain.weights(&[]);
+    let zero = (JointVector::zeros(), JointVector::repeat(0.04), SpeedProfile::Lorentzian);
+    assert_eq!(plain.data_cost(&r_e, &r_f).unwrap().0, plain.data_cost_at(&r_e, &r_f, Some(zero)).unwrap().cost);
+}
+
+#[test]
+fn calibration_on_stribeck_friction_finds_a_positive_speed_term_that_beats_constant_r_e() {
+    // The real arm's friction rises to its static level near standstill, which eq.
+    // 10.10 does not follow: the fitted b is positive, the speed-dependent fit has the
+    // lower calibration error, and it is also better on a held-out contact run.
+    let mut truth = TruthModel::panda(51);
+    let arm = truth.model.clone();
+    let free = truth::simulate_run(&mut truth, &Excitation::random(&arm, &ready_pose(), 0.6, 52), 2500, 0.004, |_, _| Wrench::zeros());
+    let friction = identify(&free, &IdentificationOptions::default(), Span::default()).unwrap();
+    let load = load_wrench(1.0);
+    let run = truth::simulate_run(&mut truth, &Excitation::random(&arm, &ready_pose(), 0.6, 53), 3000, 0.004, |_, _| load);
+    let mut opts = CalibrationOptions { max_iterations: 100, ..CalibrationOptions::default() };
+    opts.initial.r_e = free_motion_r_e(&friction, &free).unwrap();
+    let fit = calibrate(&arm, &friction, &[KnownLoadRun { samples: &run, wrench: load }], &opts).unwrap();
+    let (Some(speed), Some(constant)) = (fit.speed, fit.constant) else { panic!("no speed term kept: {fit:?}") };
+    assert!(speed.b.iter().all(|b| *b > 0.0) && speed.b.iter().sum::<f64>() > fit.weights.r_e.iter().sum::<f64>(), "{speed:?} vs {:?}", fit.weights);
+    assert!(fit.rms_final < 0.95 * constant.rms_final, "{} vs {}", fit.rms_final, constant.rms_final);
+    let wrenches = super::report::contact_episodes(1500, 0.004, 54);
+    let held = truth::simulate_run(&mut truth, &Excitation::random(&arm, &ready_pose(), 0.4, 55), 1500, 0.004, |k, _| wrenches[k]);
+    let with_speed = Estimator::new(&arm, friction, Method::SpeedWeighted(fit.weights, speed)).unwrap();
+    let without = Estimator::new(&arm, friction, Method::Weighted(constant.weights)).unwrap();
+    let a = super::report::error_stats(&with_speed, &held, &wrenches).unwrap();
+    let b = super::report::error_stats(&without, &held, &wrenches).unwrap();
+    assert!(a.rms < 0.95 * b.rms, "speed-dependent {a:?} vs constant {b:?}");
+    // Without Stribeck friction (static = Coulomb level) near-standstill samples are
+    // not worse, and the speed term buys little.
+    let mut plain = TruthModel::panda(51);
+    for f in plain.friction.iter_mut() {
+        f.static_ratio = 1.0;
+    }
+    let free = truth::simulate_run(&mut plain, &Excitation::random(&arm, &ready_pose(), 0.6, 52), 2500, 0.004, |_, _| Wrench::zeros());
+    let friction = identify(&free, &IdentificationOptions::default(), Span::default()).unwrap();
+    let run = truth::simulate_run(&mut plain, &Excitation::random(&arm, &ready_pose(), 0.6, 53), 3000, 0.004, |_, _| load);
+    opts.initial.r_e = free_motion_r_e(&friction, &free).unwrap();
+    let flat = calibrate(&arm, &friction, &[KnownLoadRun { samples: &run, wrench: load }], &opts).unwrap();
+    let gain = |f: &CalibrationResult| f.constant.map_or(1.0, |c| f.rms_final / c.rms_final);
+    assert!(gain(&flat) > gain(&fit), "Stribeck {} vs none {}", gain(&fit), gain(&flat));
 }
