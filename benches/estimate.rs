@@ -10,7 +10,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 
 use skillc::estimate::report::{ready_pose, run_procedure, Scenario};
 use skillc::estimate::truth::{simulate_run, Excitation, TruthModel};
-use skillc::estimate::{calibrate, RfStructure, identify, load_wrench, CalibrationOptions, Estimator, IdentificationOptions, KnownLoadRun, Method};
+use skillc::estimate::{calibrate, RfStructure, identify, load_wrench, CalibrationOptions, CalibrationResult, Estimator, IdentificationOptions, KnownLoadRun, Method, SpeedFit, SpeedProfile};
 use skillc::kinematics::Wrench;
 use skillc::span::Span;
 
@@ -53,8 +53,13 @@ fn analysis() {
     let fit = IdentificationOptions { fit_min_speed: 0.05, ..IdentificationOptions::default() };
     let d = Scenario { seed: SEED, ..Scenario::default() };
     let plain = IdentificationOptions { load_dependent: false, ..IdentificationOptions::default() };
+    let sf = SpeedFit::default();
     let scenarios: Vec<(&str, Scenario)> = vec![
         ("default", d),
+        ("constant R_e (thesis form)", Scenario { speed: None, ..d }),
+        ("speed term: Gaussian profile", Scenario { speed: Some(SpeedFit { profile: SpeedProfile::Gaussian, ..sf }), ..d }),
+        ("speed term: a speed scale per joint", Scenario { speed: Some(SpeedFit { shared_speed: false, ..sf }), ..d }),
+        ("speed term: Gaussian, per joint", Scenario { speed: Some(SpeedFit { profile: SpeedProfile::Gaussian, shared_speed: false, ..sf }), ..d }),
         ("thesis eq. 10.10 friction, R_e start 0.01", Scenario { identification: plain, r_e_from_free_run: false, ..d }),
         ("thesis eq. 10.10 friction", Scenario { identification: plain, ..d }),
         ("load-dependent, R_e start 0.01", Scenario { r_e_from_free_run: false, ..d }),
@@ -68,11 +73,13 @@ fn analysis() {
     for (name, sc) in scenarios {
         match skillc::estimate::report::run_procedure(&sc, &[0.8, 1.0]) {
             Ok(r) => eprintln!(
-                "{name:45} calibrated {:.3} N ({:?}), baseline {:.3} N, ratio {:.2}; det {:?}/{:?}; r_e {:?} r_f {:?}",
+                "{name:45} calibrated {:.3} N ({:?}), baseline {:.3} N, ratio {:.2}; constant R_e {:?}; det {:?}/{:?}; r_e {:?} r_f {:?} speed {:?}",
                 r.heldout.calibrated.rms, r.heldout.calibrated.rms_axis.map(|v| (v * 1e3).round() / 1e3), r.heldout.baseline.rms, r.heldout.rms_ratio,
+                r.heldout_constant.map(|c| (c.calibrated.rms, c.rms_ratio)),
                 r.detection_calibrated.iter().map(|d| d.delay_cycles).collect::<Vec<_>>(),
                 r.detection_calibrated.iter().map(|d| d.false_alarms).collect::<Vec<_>>(),
-                r.calibration.weights.r_e.map(|v| (v * 1e4).round() / 1e4), r.calibration.weights.r_f.map(|v| (v * 1e4).round() / 1e4)
+                r.calibration.weights.r_e.map(|v| (v * 1e4).round() / 1e4), r.calibration.weights.r_f.map(|v| (v * 1e4).round() / 1e4),
+                r.calibration.speed
             ),
             Err(e) => eprintln!("{name}: {e:?}"),
         }
@@ -122,7 +129,7 @@ fn analysis() {
         for iters in [200] {
             let opts = CalibrationOptions { initial: skillc::estimate::Weights { r_e, r_f }, max_iterations: iters, starts: 1, ..CalibrationOptions::default() };
             let fit = calibrate(&arm, &friction, &[KnownLoadRun { samples: &calib_run, wrench: load }], &opts).expect("calibration");
-            let est = Estimator::new(&arm, friction, Method::Weighted(fit.weights)).expect("estimator");
+            let est = Estimator::new(&arm, friction, method(&fit)).expect("estimator");
             let c = compare(&est, &baseline0, &held_run, &wrenches).expect("compare");
             eprintln!(
                 "start {name:26} iters {iters:4}: calib rms {:.4} -> {:.4} ({} it), held-out {:.3} ratio {:.2}; r_e {:?} r_f {:?}",
@@ -141,17 +148,27 @@ fn analysis() {
         }
     }
     let baseline = Estimator::new(&arm, friction, Method::PseudoInverse).expect("baseline");
-    for structure in [RfStructure::Isotropic, RfStructure::Diagonal] {
-        for m in [[1.0, 1.0, 1.0, 0.0, 0.0, 0.0], [1.0; 6]] {
-            let opts = CalibrationOptions { structure, m, ..CalibrationOptions::default() };
-            let fit = calibrate(&arm, &friction, &runs, &opts).expect("oracle");
-            let est = Estimator::new(&arm, friction, Method::Weighted(fit.weights)).expect("estimator");
-            let c = compare(&est, &baseline, &held_run, &wrenches).expect("compare");
-            eprintln!(
-                "oracle {structure:?} M {m:?}: calibrated {:.3} N baseline {:.3} N ratio {:.2}; r_e {:?} r_f {:?}",
-                c.calibrated.rms, c.baseline.rms, c.rms_ratio, fit.weights.r_e.map(|v| (v * 1e4).round() / 1e4), fit.weights.r_f.map(|v| (v * 1e4).round() / 1e4)
-            );
+    for speed in [None, CalibrationOptions::default().speed] {
+        for structure in [RfStructure::Isotropic, RfStructure::Diagonal] {
+            for m in [[1.0, 1.0, 1.0, 0.0, 0.0, 0.0], [1.0; 6]] {
+                let opts = CalibrationOptions { structure, m, speed, ..CalibrationOptions::default() };
+                let fit = calibrate(&arm, &friction, &runs, &opts).expect("oracle");
+                let est = Estimator::new(&arm, friction, method(&fit)).expect("estimator");
+                let c = compare(&est, &baseline, &held_run, &wrenches).expect("compare");
+                eprintln!(
+                    "oracle speed term {} {structure:?} M {m:?}: calibrated {:.3} N baseline {:.3} N ratio {:.2}; r_e {:?} r_f {:?}",
+                    fit.speed.is_some(), c.calibrated.rms, c.baseline.rms, c.rms_ratio, fit.weights.r_e.map(|v| (v * 1e4).round() / 1e4), fit.weights.r_f.map(|v| (v * 1e4).round() / 1e4)
+                );
+            }
         }
+    }
+}
+
+/// The estimation method a calibration result describes.
+fn method(fit: &CalibrationResult) -> Method {
+    match fit.speed {
+        Some(s) => Method::SpeedWeighted(fit.weights, s),
+        None => Method::Weighted(fit.weights),
     }
 }
 
@@ -165,6 +182,8 @@ fn figures_for(scenario: Scenario) {
             eprintln!("held-out: {}", serde_json::to_string(&r.heldout).unwrap_or_default());
             eprintln!("detection calibrated: {}", serde_json::to_string(&r.detection_calibrated).unwrap_or_default());
             eprintln!("detection baseline: {}", serde_json::to_string(&r.detection_baseline).unwrap_or_default());
+            eprintln!("held-out, constant R_e: {}", serde_json::to_string(&r.heldout_constant).unwrap_or_default());
+            eprintln!("detection, constant R_e: {}", serde_json::to_string(&r.detection_constant).unwrap_or_default());
         }
         Err(e) => eprintln!("procedure failed: {e:?}"),
     }
@@ -195,22 +214,26 @@ fn bench(c: &mut Criterion) {
     let calib_run = simulate_run(&mut truth, &calib, n, 0.004, |_, _| load);
     let runs = [KnownLoadRun { samples: &calib_run, wrench: load }];
     let result = calibrate(&arm, &friction, &runs, &CalibrationOptions::default()).expect("calibration");
-    let est = Estimator::new(&arm, friction, Method::Weighted(result.weights)).expect("estimator");
+    let est = Estimator::new(&arm, friction, method(&result)).expect("estimator");
+    let constant = Estimator::new(&arm, friction, Method::Weighted(result.constant.map_or(result.weights, |c| c.weights))).expect("estimator");
 
     // Instruction counts: `ESTIMATE_COUNT=N valgrind --tool=callgrind <bench binary>`
     // (without --bench: small setup) and read the inclusive cost of `run_estimates`.
     if let Some(n) = std::env::var("ESTIMATE_COUNT").ok().and_then(|v| v.parse::<usize>().ok()) {
         black_box(run_estimates(&est, &calib_run, n));
+        black_box(run_constant_estimates(&constant, &calib_run, n));
         return;
     }
     // On-CPU time per estimate from the scheduler's accounting, which stays meaningful
     // when the machine is shared and wall-clock samples include preemption.
-    if let (true, Some(t0), n) = (full, on_cpu_ns(), 200_000) {
-        for i in 0..n {
-            black_box(est.estimate(black_box(&calib_run[i % calib_run.len()])).ok());
-        }
-        if let Some(t1) = on_cpu_ns() {
-            eprintln!("on-CPU time per estimate: {:.0} ns over {n} estimates", (t1 - t0) as f64 / n as f64);
+    for (name, e) in [("speed-dependent R_e", &est), ("constant R_e", &constant)] {
+        if let (true, Some(t0), n) = (full, on_cpu_ns(), 200_000) {
+            for i in 0..n {
+                black_box(e.estimate(black_box(&calib_run[i % calib_run.len()])).ok());
+            }
+            if let Some(t1) = on_cpu_ns() {
+                eprintln!("on-CPU time per estimate, {name}: {:.0} ns over {n} estimates", (t1 - t0) as f64 / n as f64);
+            }
         }
     }
     let mut k = 0;
@@ -218,6 +241,12 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % calib_run.len();
             black_box(est.estimate(black_box(&calib_run[k])))
+        })
+    });
+    c.bench_function("estimate: FK + Jacobian + eq. 10.9, constant R_e", |b| {
+        b.iter(|| {
+            k = (k + 1) % calib_run.len();
+            black_box(constant.estimate(black_box(&calib_run[k])))
         })
     });
     let mut g = c.benchmark_group("calibration");
@@ -231,6 +260,17 @@ fn bench(c: &mut Criterion) {
 /// `n` estimates over `samples` in turn; not inlined, so that a profiler shows its cost.
 #[inline(never)]
 fn run_estimates(est: &Estimator, samples: &[skillc::estimate::JointSample], n: usize) -> f64 {
+    estimates(est, samples, n)
+}
+
+/// [`run_estimates`] for the constant-`R_e` estimator (a separate symbol for the profile).
+#[inline(never)]
+fn run_constant_estimates(est: &Estimator, samples: &[skillc::estimate::JointSample], n: usize) -> f64 {
+    estimates(est, samples, n)
+}
+
+#[inline(always)]
+fn estimates(est: &Estimator, samples: &[skillc::estimate::JointSample], n: usize) -> f64 {
     let mut sum = 0.0;
     for i in 0..n {
         if let Ok(f) = est.estimate(black_box(&samples[i % samples.len()])) {
