@@ -109,14 +109,14 @@ pub struct SpeedFit {
     pub shared_speed: bool,
     /// Starting speed scale (rad/s).
     pub speed: f64,
-    /// Starting `b` as a multiple of the constant fit's `R_e`; each entry is one start,
-    /// the lowest cost wins.
-    pub b_ratios: [f64; 2],
+    /// Starting `b` as a multiple of the constant fit's `R_e`. (Starts at 0.1, 1 and
+    /// 10 reach the same optimum on the simulated arm, so there is one.)
+    pub b_ratio: f64,
 }
 
 impl Default for SpeedFit {
     fn default() -> Self {
-        SpeedFit { profile: SpeedProfile::Lorentzian, shared_speed: true, speed: 0.05, b_ratios: [1.0, 10.0] }
+        SpeedFit { profile: SpeedProfile::Lorentzian, shared_speed: true, speed: 0.05, b_ratio: 1.0 }
     }
 }
 
@@ -528,18 +528,19 @@ pub fn calibrate(
     let mut chosen = best;
     if let Some(sf) = &opts.speed {
         // From the constant optimum: R_e(dq) = R_e + b w(dq / v) with b > 0 to start.
-        for ratio in sf.b_ratios {
-            let start = SpeedStart {
-                b: JointVector::from(constant.weights.r_e) * ratio.max(1e-6),
-                speed: JointVector::repeat(sf.speed),
-                profile: sf.profile,
-                shared_speed: sf.shared_speed,
-            };
-            let fit = fit_from(&rows, opts, &constant.weights, held, Some(start))?;
-            iterations += fit.iterations;
-            if fit.rms_final < chosen.rms_final {
-                chosen = fit;
-            }
+        if !(sf.b_ratio.is_finite() && sf.b_ratio > 0.0 && sf.speed.is_finite() && sf.speed > 0.0) {
+            return Err(vec![EstimateError::Calibration { reason: "the speed term must start from b_ratio > 0 and speed > 0".into(), location: Span::default() }]);
+        }
+        let start = SpeedStart {
+            b: JointVector::from(constant.weights.r_e.map(|v| v.max(f64::MIN_POSITIVE))) * sf.b_ratio,
+            speed: JointVector::repeat(sf.speed),
+            profile: sf.profile,
+            shared_speed: sf.shared_speed,
+        };
+        let fit = fit_from(&rows, opts, &constant.weights, held, Some(start))?;
+        iterations += fit.iterations;
+        if fit.rms_final < chosen.rms_final {
+            chosen = fit;
         }
     }
     let (weights, rms_final, speed) = (chosen.weights, chosen.rms_final, chosen.speed);
