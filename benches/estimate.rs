@@ -220,8 +220,9 @@ fn bench(c: &mut Criterion) {
     // Instruction counts: `ESTIMATE_COUNT=N valgrind --tool=callgrind <bench binary>`
     // (without --bench: small setup) and read the inclusive cost of `run_estimates`.
     if let Some(n) = std::env::var("ESTIMATE_COUNT").ok().and_then(|v| v.parse::<usize>().ok()) {
-        black_box(run_estimates(&est, &calib_run, n));
-        black_box(run_constant_estimates(&constant, &calib_run, n));
+        // `ESTIMATE_FORM=constant`: the constant-R_e estimator instead.
+        let e = if std::env::var("ESTIMATE_FORM").is_ok_and(|v| v == "constant") { &constant } else { &est };
+        black_box(run_estimates(e, &calib_run, n));
         return;
     }
     // On-CPU time per estimate from the scheduler's accounting, which stays meaningful
@@ -260,12 +261,6 @@ fn bench(c: &mut Criterion) {
 /// `n` estimates over `samples` in turn; not inlined, so that a profiler shows its cost.
 #[inline(never)]
 fn run_estimates(est: &Estimator, samples: &[skillc::estimate::JointSample], n: usize) -> f64 {
-    estimates(est, samples, n)
-}
-
-/// [`run_estimates`] for the constant-`R_e` estimator (a separate symbol for the profile).
-#[inline(never)]
-fn run_constant_estimates(est: &Estimator, samples: &[skillc::estimate::JointSample], n: usize) -> f64 {
     estimates(est, samples, n)
 }
 
