@@ -129,6 +129,18 @@ pub struct LibraryArgs {
     pub format: Format,
 }
 
+/// Options shared by the commands that link a plan: the cell to link against and the
+/// skill preferences.
+#[derive(Debug, Clone, clap::Args)]
+pub struct LinkArgs {
+    /// The robot cell (JSON, docs/cell.md); default: the built-in dual 7-DOF arm.
+    #[arg(long, value_name = "FILE")]
+    pub cell: Option<PathBuf>,
+    /// Prefer this skill where several fit (repeatable; wins over the plan's choice).
+    #[arg(long, value_name = "SKILL")]
+    pub prefer: Vec<String>,
+}
+
 /// Exit code for usage or I/O failures.
 pub const EXIT_USAGE: u8 = 2;
 
@@ -367,11 +379,11 @@ pub struct LinkedPlan {
 }
 
 /// Library, cell, plan and link in one: everything printed, the program or the exit code.
-pub fn link_plan(plan: &Path, cell: Option<&Path>, prefer: &[String], lib: &LibraryArgs) -> Result<LinkedPlan, ExitCode> {
+pub fn link_plan(plan: &Path, link: &LinkArgs, lib: &LibraryArgs) -> Result<LinkedPlan, ExitCode> {
     let templates = templates(lib)?;
-    let cell = load_cell(cell, lib.format)?;
+    let cell = load_cell(link.cell.as_deref(), lib.format)?;
     let source = read_plan(plan, lib.format)?;
-    let linked = link_source(&source, &cell, &templates, prefer, lib.format);
+    let linked = link_source(&source, &cell, &templates, &link.prefer, lib.format);
     let program = linked.program.ok_or(ExitCode::from(1))?;
     Ok(LinkedPlan { cell, source, program })
 }

@@ -41,12 +41,9 @@ pub struct Args {
     /// The assembly plan (assembly-tree XML).
     #[arg(value_name = "PLAN")]
     pub plan: PathBuf,
-    /// The robot cell (JSON); default: the built-in dual 7-DOF arm.
-    #[arg(long, value_name = "FILE")]
-    pub cell: Option<PathBuf>,
-    /// Prefer this skill where several fit (repeatable).
-    #[arg(long, value_name = "SKILL")]
-    pub prefer: Vec<String>,
+    /// The cell and skill preferences.
+    #[command(flatten)]
+    pub link: super::LinkArgs,
     /// Controller software.
     #[arg(long, value_enum, default_value_t = TargetArg::Robotware)]
     pub target: TargetArg,
@@ -238,7 +235,7 @@ fn write_all(files: &[(PathBuf, String)]) -> Result<(), ExitCode> {
 /// Runs the command.
 pub fn run(args: &Args) -> ExitCode {
     let format = args.lib.format;
-    let super::LinkedPlan { cell, source, program } = match super::link_plan(&args.plan, args.cell.as_deref(), &args.prefer, &args.lib) {
+    let super::LinkedPlan { cell, source, program } = match super::link_plan(&args.plan, &args.link, &args.lib) {
         Ok(l) => l,
         Err(code) => return code,
     };

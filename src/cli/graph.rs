@@ -33,12 +33,9 @@ pub struct Args {
     /// Picture format.
     #[arg(long, value_enum, default_value_t = GraphFormat::Dot)]
     pub format: GraphFormat,
-    /// The robot cell for a plan (JSON); default: the built-in dual 7-DOF arm.
-    #[arg(long, value_name = "FILE")]
-    pub cell: Option<PathBuf>,
-    /// Prefer this skill where several fit when linking a plan (repeatable).
-    #[arg(long, value_name = "SKILL")]
-    pub prefer: Vec<String>,
+    /// The cell and skill preferences.
+    #[command(flatten)]
+    pub link: super::LinkArgs,
     /// Write to this file (atomically) instead of stdout.
     #[arg(short, long, value_name = "PATH")]
     pub output: Option<PathBuf>,
@@ -103,7 +100,7 @@ fn skill_graph(args: &Args) -> Result<NetGraph, ExitCode> {
 /// Runs the command.
 pub fn run(args: &Args) -> ExitCode {
     let g = if is_plan(&args.file) {
-        match super::link_plan(&args.file, args.cell.as_deref(), &args.prefer, &args.lib()).map(|l| l.program) {
+        match super::link_plan(&args.file, &args.link, &args.lib()).map(|l| l.program) {
             Ok(p) => match &args.skill {
                 None => graph::from_program(&p),
                 Some(sel) => match graph::from_program_selected(&p, sel) {

@@ -27,12 +27,9 @@ pub struct Args {
     /// The assembly plan (assembly-tree XML, grammar/assembly-tree.xsd).
     #[arg(value_name = "PLAN")]
     pub plan: PathBuf,
-    /// The robot cell (JSON, docs/cell.md); default: the built-in dual 7-DOF arm.
-    #[arg(long, value_name = "FILE")]
-    pub cell: Option<PathBuf>,
-    /// Prefer this skill where several fit (repeatable; wins over the plan's choice).
-    #[arg(long, value_name = "SKILL")]
-    pub prefer: Vec<String>,
+    /// The cell and skill preferences.
+    #[command(flatten)]
+    pub link: super::LinkArgs,
     /// Say for each action which skills were considered and why each was taken or rejected.
     #[arg(long)]
     pub explain: bool,
@@ -51,13 +48,13 @@ pub struct Args {
 pub fn run(args: &Args) -> ExitCode {
     let format = args.lib.format;
     let load = || -> Result<_, ExitCode> {
-        Ok((super::templates(&args.lib)?, super::load_cell(args.cell.as_deref(), format)?, super::read_plan(&args.plan, format)?))
+        Ok((super::templates(&args.lib)?, super::load_cell(args.link.cell.as_deref(), format)?, super::read_plan(&args.plan, format)?))
     };
     let (templates, cell, source) = match load() {
         Ok(x) => x,
         Err(code) => return code,
     };
-    let linked = super::link_source(&source, &cell, &templates, &args.prefer, format);
+    let linked = super::link_source(&source, &cell, &templates, &args.link.prefer, format);
     if args.explain {
         let text = link::render_explanation(&linked.explanation);
         // Keep stdout clean for JSON.

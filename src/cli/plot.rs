@@ -31,12 +31,9 @@ pub struct Args {
     /// The plan the trace was run from: the band is its tolerance, and rows are checked.
     #[arg(long, value_name = "PLAN")]
     pub plan: Option<PathBuf>,
-    /// The robot cell for `--plan` (JSON).
-    #[arg(long, value_name = "FILE")]
-    pub cell: Option<PathBuf>,
-    /// Prefer this skill where several fit when linking `--plan` (repeatable).
-    #[arg(long, value_name = "SKILL")]
-    pub prefer: Vec<String>,
+    /// The cell and skill preferences.
+    #[command(flatten)]
+    pub link: super::LinkArgs,
     /// Write the SVG here (atomically); default stdout.
     #[arg(short, long, value_name = "PATH")]
     pub output: Option<PathBuf>,
@@ -79,7 +76,7 @@ pub fn run(args: &Args) -> ExitCode {
     };
     let program = match &args.plan {
         None => None,
-        Some(p) => match link_plan(p, args.cell.as_deref(), &args.prefer, &args.lib).map(|l| l.program) {
+        Some(p) => match link_plan(p, &args.link, &args.lib).map(|l| l.program) {
             Ok(p) => Some(p),
             Err(code) => return code,
         },

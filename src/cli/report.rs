@@ -66,7 +66,7 @@ fn run_plan(a: &super::run::Args, program: &Program) -> Result<(String, Vec<Stri
 /// Runs the command.
 pub fn run(args: &ReportArgs) -> ExitCode {
     let a = &args.run;
-    let program = match link_plan(&a.plan, a.cell.as_deref(), &a.prefer, &a.lib) {
+    let program = match link_plan(&a.plan, &a.link, &a.lib) {
         Ok(l) => l.program,
         Err(code) => return code,
     };

@@ -49,15 +49,12 @@ pub struct Args {
     /// The assembly plan (assembly-tree XML).
     #[arg(value_name = "PLAN")]
     pub plan: PathBuf,
-    /// The robot cell (JSON, docs/cell.md); default: the built-in dual 7-DOF arm.
-    #[arg(long, value_name = "FILE")]
-    pub cell: Option<PathBuf>,
+    /// The cell and skill preferences.
+    #[command(flatten)]
+    pub link: super::LinkArgs,
     /// The scene (TOML, see src/sim/scene.rs); default: `scene.toml` beside the plan.
     #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
-    /// Prefer this skill where several fit (repeatable).
-    #[arg(long, value_name = "SKILL")]
-    pub prefer: Vec<String>,
     /// Seed of the sensor noise and the fault timing (overrides the scene's).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
@@ -123,7 +120,7 @@ impl TraceSink for Sink {
 /// The simulator for `program` on the cell of `args` (read again; `link_plan` has already
 /// reported its problems): see [`simulator_for`].
 pub(super) fn simulator(args: &Args, program: &Program) -> Result<Simulator, ExitCode> {
-    let cell = super::load_cell(args.cell.as_deref(), args.lib.format)?;
+    let cell = super::load_cell(args.link.cell.as_deref(), args.lib.format)?;
     simulator_for(args, program, &cell)
 }
 
@@ -302,7 +299,7 @@ fn per_arm_path(path: &Path, unit: &str) -> PathBuf {
 
 /// Runs the command.
 pub fn run(args: &Args) -> ExitCode {
-    let (program, cell) = match super::link_plan(&args.plan, args.cell.as_deref(), &args.prefer, &args.lib) {
+    let (program, cell) = match super::link_plan(&args.plan, &args.link, &args.lib) {
         Ok(l) => (l.program, l.cell),
         Err(code) => return code,
     };
