@@ -23,6 +23,20 @@ fn assert_unique(name: &str, text: &str) {
     assert!(decl.len() > 10, "{name}: {} declarations", decl.len());
 }
 
+/// Every guard on an orientation angle goes through `f_skc_angdiff` (a raw difference
+/// of 180 and -180 degrees is a full turn), and the module declares the function once.
+fn assert_angles_wrapped(name: &str, text: &str) {
+    let mut guards = 0;
+    for line in text.lines().filter(|l| l.trim_start().starts_with("IF ") || l.trim_start().starts_with("ELSEIF ")) {
+        for (at, _) in line.match_indices("EulerZYX(") {
+            guards += 1;
+            assert!(line[..at].ends_with("f_skc_angdiff("), "{name}: unwrapped angle comparison in `{}`", line.trim());
+        }
+    }
+    assert!(guards > 0, "{name}: no orientation guard to check");
+    assert_eq!(text.matches("FUNC num f_skc_angdiff(num n_a, num n_b)").count(), 1, "{name}");
+}
+
 fn check_snapshot(label: &str, out: &Emitted, target: Target) {
     insta::assert_snapshot!(format!("{label}_{}", target.name()), out.main.text);
     if let Some(b) = &out.background {
@@ -41,6 +55,7 @@ fn plc_io_module_example() {
         assert!(out.main.text.contains("ELSEIF GetTaskName() = \"T_ROB_L\" THEN"));
         assert!(out.main.text.contains("WaitSyncTask s_sync_1, t_skc_arms"));
         assert_eq!(out.background.is_some(), target == Target::Robotware);
+        assert_angles_wrapped("example", &out.main.text);
         check_snapshot("plc_io_module", &out, target);
         modules.push((format!("example_{}", target.name()), out.main.text.clone()));
         if let Some(b) = out.background {

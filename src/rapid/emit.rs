@@ -124,7 +124,8 @@ const FIXED: &[&str] = &[
     "n_state", "n_result", "n_retry_edge", "n_retry", "n_step", "n_move_id", "p_cur", "p_hit",
     "fv_cur", "e_skc_retry", "n_skc_outcome", "s_skc_failed", "t_skc_arms", "c_cycle",
     "c_sync_timeout", "c_fc_timeout", "n_skc_moves", "b_skc_ended", "c_pad_budget", "v_skc_pad",
-    "r_skc_pad", "n_pad", "n_k", "n_arm", "n_other", "b_others_ended",
+    "r_skc_pad", "n_pad", "n_k", "n_arm", "n_other", "b_others_ended", "f_skc_angdiff", "n_a",
+    "n_b", "n_d",
 ];
 
 /// What one skill PROC needs to know about where it runs.
@@ -162,6 +163,8 @@ struct Emitter<'a> {
     speeds: HashMap<String, String>,
     max_retry_edges: usize,
     uses_force_pers: bool,
+    /// A guard compares an orientation angle (so the module gets `f_skc_angdiff`).
+    uses_angles: bool,
     /// Reused buffer for transition guards.
     guard_buf: String,
     /// The net being written has a `SearchL` (so its ERROR handler catches ERR_WHLSEARCH).
@@ -188,6 +191,7 @@ pub fn emit(prog: &RapidProgram, opts: &Options) -> Result<Emitted, Vec<RapidErr
         speeds: HashMap::new(),
         max_retry_edges: 0,
         uses_force_pers: false,
+        uses_angles: false,
         guard_buf: String::new(),
         searched: false,
         keys: HashMap::new(),
@@ -395,6 +399,9 @@ impl<'a> Emitter<'a> {
                     Step::Skill(inst) => self.skill_procs(&mut procs, arm, ai + 1, &arm_names[ai], inst, coordinated),
                 }
             }
+        }
+        if self.uses_angles {
+            angdiff_func(&mut procs);
         }
 
         let mut head = Writer::new(&opts.module, indent);
@@ -937,7 +944,27 @@ impl<'a> Emitter<'a> {
         let tag = format!("t{ti}c{ci}");
         let [k0, k1, k2] = &ctx.key;
         let name = self.namer.name_ref("c_", &[k0, k1, k2, &tag, d.name()]);
-        self.decls.line_fmt(format_args!("CONST num {name} := {};", num(th.value)));
+        // Orientation angles compare on their difference wrapped to half a turn, as the
+        // interpreter does: 179 and -179 degrees are 2 degrees apart, not 358.
+        let angle = is_angle_dim(d);
+        let value = if angle { wrap_degrees(th.value) } else { th.value };
+        self.decls.line_fmt(format_args!("CONST num {name} := {};", num(value)));
+        if angle {
+            self.uses_angles = true;
+            let abs = matches!(op, Op::Eq | Op::Ne);
+            out.push_str(if abs { "Abs(f_skc_angdiff(" } else { "f_skc_angdiff(" });
+            Self::current(self.opts.target, ctx, d, out);
+            let _ = write!(out, ", {name})");
+            if abs {
+                let tol = self.namer.name_ref("c_", &[k0, k1, k2, &tag, d.name(), "tol"]);
+                self.decls.line_fmt(format_args!("CONST num {tol} := {};", num(th.tolerance)));
+                let cmp = if op == Op::Eq { "<=" } else { ">" };
+                let _ = write!(out, ") {cmp} {tol}");
+            } else {
+                let _ = write!(out, " {} 0", op.symbol());
+            }
+            return;
+        }
         match op {
             Op::Eq | Op::Ne => {
                 out.push_str("Abs(");
@@ -1272,6 +1299,38 @@ pub fn arm_uses_force(arm: &ArmProgram) -> bool {
 /// True when a transition of the skill compares a force or torque.
 pub fn skill_uses_force(inst: &SkillInstance) -> bool {
     inst.transitions.iter().flat_map(|t| &t.conditions).any(|c| c.thresholds.iter().any(|t| is_force_dim(t.dim)))
+}
+
+/// True for the three orientation dimensions (Z-Y-X Euler angles, degrees).
+fn is_angle_dim(d: Dim) -> bool {
+    (3..6).contains(&d.index())
+}
+
+/// `a` in degrees wrapped to [-180, 180], the range `EulerZYX` returns, so that one
+/// correction in `f_skc_angdiff` brings any difference back to half a turn.
+pub(super) fn wrap_degrees(a: f64) -> f64 {
+    if (-180.0..=180.0).contains(&a) || !a.is_finite() {
+        return a;
+    }
+    let w = a.rem_euclid(360.0);
+    if w > 180.0 { w - 360.0 } else { w }
+}
+
+/// `f_skc_angdiff a b`: `a - b` in degrees wrapped to (-180, 180] (one correction suffices:
+/// both arguments are within [-180, 180]); -180 is kept, as in the interpreter.
+fn angdiff_func(w: &mut Writer) {
+    w.comment("Difference of two angles in degrees, wrapped to half a turn");
+    w.open("FUNC num f_skc_angdiff(num n_a, num n_b)");
+    w.line("VAR num n_d;");
+    w.line("n_d := n_a - n_b;");
+    w.open("IF n_d > 180 THEN");
+    w.line("n_d := n_d - 360;");
+    w.mid("ELSEIF n_d < -180 THEN");
+    w.line("n_d := n_d + 360;");
+    w.close("ENDIF");
+    w.line("RETURN n_d;");
+    w.close("ENDFUNC");
+    w.blank();
 }
 
 /// True when some sync point starts coordinated motion.

@@ -188,3 +188,44 @@ fn offline_weights_invert_the_jacobian_transpose() {
     assert!(weights_from_jacobian(&[vec![1.0], vec![], vec![], vec![], vec![], vec![]]).is_none());
     assert!(weights_from_jacobian(&std::array::from_fn(|_| vec![f64::NAN])).is_none());
 }
+
+#[test]
+fn angle_thresholds_are_wrapped_into_the_euler_range() {
+    use super::emit::wrap_degrees;
+    assert_eq!(wrap_degrees(180.0), 180.0);
+    assert_eq!(wrap_degrees(-180.0), -180.0);
+    assert_eq!(wrap_degrees(270.0), -90.0);
+    assert_eq!(wrap_degrees(-270.0), 90.0);
+    assert_eq!(wrap_degrees(540.0), 180.0);
+    assert_eq!(wrap_degrees(12.5), 12.5);
+}
+
+/// The emitted `f_skc_angdiff` makes one correction of `a - b`; with `a` an `EulerZYX`
+/// reading in [-180, 180] and `b` a wrapped threshold this is the interpreter's wrapped
+/// difference, so RAPID and the simulator agree on every angle guard (at exactly half a
+/// turn either may say +180 or -180: the same angle).
+#[test]
+fn one_correction_of_wrapped_angles_is_the_interpreters_difference() {
+    use super::emit::wrap_degrees;
+    let rapid = |a: f64, b: f64| {
+        let d = a - b;
+        if d > 180.0 {
+            d - 360.0
+        } else if d < -180.0 {
+            d + 360.0
+        } else {
+            d
+        }
+    };
+    for i in 0..=72 {
+        let a = -180.0 + 5.0 * i as f64;
+        for j in -150..=150 {
+            let b = 3.7 * j as f64;
+            let interp = crate::interp::supervise::diff(3, a, b);
+            let emitted = rapid(a, wrap_degrees(b));
+            let same = (interp - emitted).abs() < 1e-9 || (interp.abs() == 180.0 && emitted.abs() == 180.0);
+            assert!(same, "a {a} b {b}: interpreter {interp}, RAPID {emitted}");
+            assert!((-180.0..=180.0).contains(&emitted), "a {a} b {b}: {emitted}");
+        }
+    }
+}
