@@ -109,8 +109,9 @@ pub struct SpeedFit {
     pub shared_speed: bool,
     /// Starting speed scale (rad/s).
     pub speed: f64,
-    /// Starting `b` as a multiple of the constant fit's `R_e`. (Starts at 0.1, 1 and
-    /// 10 reach the same optimum on the simulated arm, so there is one.)
+    /// Starting `b` as a multiple of the constant fit's `R_e`. (On the simulated arm
+    /// starts at 1 and 10 reach the same optimum, 0.1 the same or a slightly worse one,
+    /// so there is one start.)
     pub b_ratio: f64,
 }
 
