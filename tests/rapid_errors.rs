@@ -190,6 +190,30 @@ fn the_source_map_points_at_each_state_block() {
 }
 
 #[test]
+fn the_source_map_lists_regions_by_first_line_enclosing_first() {
+    let p = fixtures::dual_arm();
+    let out = emit_program(&p, &Options { force: fixtures::estimated(&p), ..Options::default() }).expect("emits");
+    for (module, text) in [("SkillcMain", &out.main.text), ("SkillcForce", &out.background.as_ref().expect("background").text)] {
+        let n = text.lines().count();
+        let regions: Vec<_> = out.map.entries.iter().filter(|e| e.module == module).collect();
+        assert!(regions.len() > 4, "{module}: {}", regions.len());
+        for r in &regions {
+            assert!(1 <= r.start_line && r.start_line <= r.end_line && r.end_line <= n, "{module}: {r:?}");
+        }
+        for w in regions.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            // By first line; at the same first line the longer (enclosing) region first.
+            assert!((a.start_line, std::cmp::Reverse(a.end_line)) <= (b.start_line, std::cmp::Reverse(b.end_line)), "{a:?} before {b:?}");
+            // Regions nest or are disjoint.
+            assert!(b.start_line > a.end_line || b.end_line <= a.end_line, "{a:?} overlaps {b:?}");
+        }
+    }
+    // Each state block of both Insert nets is one region inside its net's region.
+    let states = out.map.entries.iter().filter(|e| e.module == "SkillcMain" && e.origin.state.is_some()).count();
+    assert_eq!(states, 22);
+}
+
+#[test]
 fn goals_set_the_result_main_sees() {
     let p = fixtures::single_arm();
     let out = emit_program(&p, &Options { force: fixtures::estimated(&p), ..Options::default() }).expect("emits");

@@ -6,12 +6,14 @@
 //! A retry transition raises `e_skc_retry`; the skill PROC's ERROR handler counts it
 //! against the bound and `RETRY`s the net call, which resumes at the retry's target.
 
-use std::collections::HashMap;
+use std::rc::Rc;
+
+use rustc_hash::FxHashMap;
 
 use super::background;
 use super::error::RapidError;
 use super::force_control;
-use super::format::{self, comment_text, num, string_literal};
+use super::format::{self, comment_text, num, string_literal, Num};
 use super::ident::{is_legal, Namer};
 use super::map::{Origin, SourceMap};
 use super::model::{ArmProgram, Coordination, RapidProgram, SkillInstance, State, Step, Transition};
@@ -135,7 +137,7 @@ struct InstCtx<'a> {
     /// Display name `Skill #n`.
     label: String,
     /// Key parts for derived names.
-    key: [String; 3],
+    key: Rc<[String; 3]>,
     wobj: String,
     frame_const: String,
     speed: String,
@@ -153,21 +155,24 @@ struct Emitter<'a> {
     /// Module-level declarations found while writing the PROCs (level 1).
     decls: Writer,
     /// wobjdata literal -> (wobj name, frame constant name).
-    wobjs: HashMap<String, (String, String)>,
+    wobjs: FxHashMap<String, (String, String)>,
     /// Task frame (bit patterns) -> its wobjdata literal, so that each frame's quaternion is
     /// computed once.
-    frame_literals: HashMap<[u64; 16], String>,
+    frame_literals: FxHashMap<[u64; 16], String>,
     /// Z-Y-X Euler angles (bit patterns) -> `orient` literal.
-    orients: HashMap<[u64; 3], String>,
-    speeds: HashMap<String, String>,
+    orients: FxHashMap<[u64; 3], String>,
+    speeds: FxHashMap<String, String>,
     max_retry_edges: usize,
     uses_force_pers: bool,
     /// Reused buffer for transition guards.
     guard_buf: String,
     /// The net being written has a `SearchL` (so its ERROR handler catches ERR_WHLSEARCH).
     searched: bool,
-    /// Instance (by address, stable during one emission) -> name key.
-    keys: HashMap<usize, [String; 3]>,
+    /// Instance (by address, stable during one emission) -> name key, shared by every
+    /// name of the instance.
+    keys: FxHashMap<usize, Rc<[String; 3]>>,
+    /// Reused buffer for the `t<i>c<j>` part of threshold names.
+    tag_buf: String,
 }
 
 /// Emits the motion module (and the background module where forces are needed).
@@ -182,15 +187,16 @@ pub fn emit(prog: &RapidProgram, opts: &Options) -> Result<Emitted, Vec<RapidErr
             d.set_level(1);
             d
         },
-        wobjs: HashMap::new(),
-        frame_literals: HashMap::new(),
-        orients: HashMap::new(),
-        speeds: HashMap::new(),
+        wobjs: FxHashMap::default(),
+        frame_literals: FxHashMap::default(),
+        orients: FxHashMap::default(),
+        speeds: FxHashMap::default(),
         max_retry_edges: 0,
         uses_force_pers: false,
         guard_buf: String::new(),
         searched: false,
-        keys: HashMap::new(),
+        keys: FxHashMap::default(),
+        tag_buf: String::new(),
     };
     for f in FIXED {
         e.namer.reserve(f);
@@ -369,12 +375,22 @@ impl<'a> Emitter<'a> {
             })
             .sum();
         self.namer.reserve_names(expected.min(1 << 24));
+        // Room for the text up front (a state block is a few hundred bytes, a declaration
+        // about a hundred): a module of tens of MB is then written without being copied
+        // while its buffer grows. Pages that stay unused are never touched.
+        let (states, instances) = prog.arms.iter().flat_map(|a| &a.steps).fold((0usize, 0usize), |(s, n), st| match st {
+            Step::Skill(i) => (s + i.states.len(), n + 1),
+            Step::Sync(_) => (s, n),
+        });
+        self.decls = Writer::with_capacity(&opts.module, indent, (expected.saturating_mul(110)).min(1 << 30));
+        self.decls.set_level(1);
         let arm_names: Vec<ArmNames> = prog.arms.iter().map(|a| ArmNames::new(&mut self.namer, a)).collect();
         let needs_force = self.opts.target == Target::Robotware && program_uses_force(prog);
         self.uses_force_pers = needs_force;
 
         // PROCs first (they discover the constants), declarations after; assembled below.
-        let mut procs = Writer::new(&opts.module, indent);
+        let mut procs = Writer::with_capacity(&opts.module, indent, (states.saturating_mul(800).saturating_add(instances.saturating_mul(1200))).min(1 << 30));
+        procs.reserve_regions(states.saturating_add(instances.saturating_mul(3)).min(1 << 24));
         procs.set_level(1);
         self.main_proc(&mut procs, &arm_names);
         for (ai, arm) in prog.arms.iter().enumerate() {
@@ -401,14 +417,21 @@ impl<'a> Emitter<'a> {
         head.set_level(1);
         self.declarations(&mut head, &arm_names, needs_force);
 
+        // Every line the writer counts ends in the one `\n` it wrote (line breaks inside a
+        // line become spaces), so its line count is the text's.
+        let head_lines = head.lines();
         let (head_text, head_regions) = head.finish();
         let (proc_text, proc_regions) = procs.finish();
-        let head_lines = head_text.matches('\n').count();
-        let mut text = format!("MODULE {}\n", opts.module);
+        let mut text = String::with_capacity(opts.module.len() + head_text.len() + proc_text.len() + 20);
+        text.push_str("MODULE ");
+        text.push_str(&opts.module);
+        text.push('\n');
         text.push_str(&head_text);
+        drop(head_text);
         text.push_str(&proc_text);
+        drop(proc_text);
         text.push_str("ENDMODULE\n");
-        let mut entries = Vec::new();
+        let mut entries = Vec::with_capacity(head_regions.len() + proc_regions.len());
         for mut r in head_regions {
             r.start_line += 1;
             r.end_line += 1;
@@ -631,13 +654,13 @@ impl<'a> Emitter<'a> {
 
     /// Name key of an instance: skill, number, arm; a repeated (skill, number, arm), as an
     /// inserted Transfer numbered in its own series, gets the occurrence appended.
-    fn inst_key(&self, arm: &ArmProgram, inst: &SkillInstance) -> [String; 3] {
+    fn inst_key(&self, arm: &ArmProgram, inst: &SkillInstance) -> Rc<[String; 3]> {
         let addr = inst as *const SkillInstance as usize;
-        self.keys.get(&addr).cloned().unwrap_or_else(|| [inst.skill.clone(), inst.number.to_string(), arm.name.clone()])
+        self.keys.get(&addr).cloned().unwrap_or_else(|| Rc::new([inst.skill.clone(), inst.number.to_string(), arm.name.clone()]))
     }
 
     fn assign_keys(&mut self) {
-        let mut seen: HashMap<[String; 3], usize> = HashMap::new();
+        let mut seen: FxHashMap<[String; 3], usize> = FxHashMap::default();
         for arm in &self.prog.arms {
             for step in &arm.steps {
                 let Step::Skill(inst) = step else { continue };
@@ -645,7 +668,7 @@ impl<'a> Emitter<'a> {
                 let n = seen.entry(base.clone()).or_insert(0);
                 *n += 1;
                 let key = if *n == 1 { base } else { [base[0].clone(), format!("{}_{}", base[1], n), base[2].clone()] };
-                self.keys.insert(inst as *const SkillInstance as usize, key);
+                self.keys.insert(inst as *const SkillInstance as usize, Rc::new(key));
             }
         }
     }
@@ -658,9 +681,13 @@ impl<'a> Emitter<'a> {
     }
 
     fn cname(&mut self, key: &[String; 3], rest: &[&str]) -> String {
-        let mut parts: Vec<&str> = key.iter().map(String::as_str).collect();
-        parts.extend_from_slice(rest);
-        self.namer.name("c_", &parts)
+        let mut parts = [""; 8];
+        let mut n = 0;
+        for (slot, p) in parts.iter_mut().zip(key.iter().map(String::as_str).chain(rest.iter().copied())) {
+            *slot = p;
+            n += 1;
+        }
+        self.namer.name("c_", parts.get(..n).unwrap_or(&[]))
     }
 
     fn wobj_for(&mut self, inst: &SkillInstance) -> (String, String) {
@@ -934,18 +961,20 @@ impl<'a> Emitter<'a> {
     fn comparison(&mut self, ctx: &InstCtx, ti: usize, ci: usize, op: Op, th: &super::model::Threshold, out: &mut String) {
         use std::fmt::Write as _;
         let d = th.dim;
-        let tag = format!("t{ti}c{ci}");
-        let [k0, k1, k2] = &ctx.key;
-        let name = self.namer.name_ref("c_", &[k0, k1, k2, &tag, d.name()]);
-        self.decls.line_fmt(format_args!("CONST num {name} := {};", num(th.value)));
+        self.tag_buf.clear();
+        let _ = write!(self.tag_buf, "t{ti}c{ci}");
+        let tag = self.tag_buf.as_str();
+        let [k0, k1, k2] = &*ctx.key;
+        let name = self.namer.name_ref("c_", &[k0, k1, k2, tag, d.name()]);
+        self.decls.line_fmt(format_args!("CONST num {name} := {};", Num(th.value)));
         match op {
             Op::Eq | Op::Ne => {
                 out.push_str("Abs(");
                 Self::current(self.opts.target, ctx, d, out);
                 out.push_str(" - ");
                 out.push_str(name);
-                let tol = self.namer.name_ref("c_", &[k0, k1, k2, &tag, d.name(), "tol"]);
-                self.decls.line_fmt(format_args!("CONST num {tol} := {};", num(th.tolerance)));
+                let tol = self.namer.name_ref("c_", &[k0, k1, k2, tag, d.name(), "tol"]);
+                self.decls.line_fmt(format_args!("CONST num {tol} := {};", Num(th.tolerance)));
                 let cmp = if op == Op::Eq { "<=" } else { ">" };
                 let _ = write!(out, ") {cmp} {tol}");
             }
@@ -1105,10 +1134,8 @@ impl<'a> Emitter<'a> {
                             .orients
                             .entry([rx.to_bits(), ry.to_bits(), rz.to_bits()])
                             .or_insert_with(|| format::orient(format::quaternion(&format::euler_zyx(rx, ry, rz))));
-                        self.decls.line_fmt(format_args!(
-                            "CONST robtarget {p} := {};",
-                            format::robtarget_oriented([sv.value[0], sv.value[1], sv.value[2]], orient, ctx.arm.conf, ctx.arm.arm_angle)
-                        ));
+                        let target = format::Robtarget { pos: [sv.value[0], sv.value[1], sv.value[2]], orient, conf: ctx.arm.conf, arm_angle: ctx.arm.arm_angle };
+                        self.decls.line_fmt(format_args!("CONST robtarget {p} := {target};"));
                         p
                     }
                     Command::OffsetMotion | Command::CollisionOffsetMotion => {

@@ -3,6 +3,7 @@
 //! and [`string_literal`].
 
 use std::borrow::Cow;
+use std::fmt::{self, Write as _};
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 
@@ -18,19 +19,66 @@ pub const MAX_COMMENT_TEXT: usize = 60;
 /// A number with at most 6 decimals, trailing zeros removed, never `-0`, never exponent
 /// notation. Callers pass finite values only (the emitter checks them first).
 pub fn num(v: f64) -> String {
-    // Fast path, same text as `fixed(v, 6, true)`: integers print as integers, and below 1e9
-    // (where an ulp is far below 0.5e-6) a shortest round-trip form with at most 6 decimals
-    // is exactly what rounding to 6 decimals and trimming zeros gives.
-    if v.is_finite() && v.abs() < 1e9 {
-        if v == v.trunc() {
-            return (v as i64).to_string();
+    Num(v).to_string()
+}
+
+/// [`num`] as a `Display` value, so that a number is formatted straight into the module
+/// text without a `String` of its own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        // Fast path, same text as `fixed(v, 6, true)`: integers print as integers, and below
+        // 1e9 (where an ulp is far below 0.5e-6) a shortest round-trip form with at most 6
+        // decimals is exactly what rounding to 6 decimals and trimming zeros gives.
+        if v.is_finite() && v.abs() < 1e9 {
+            if v == v.trunc() {
+                // |v| < 1e9, so the conversion is exact.
+                return fmt::Display::fmt(&(v as i64), f);
+            }
+            let mut buf = StackText::default();
+            // A shortest form with at most 6 decimals has at most 17 characters below 1e9;
+            // one that does not fit has more decimals and takes the slow path.
+            if write!(buf, "{v}").is_ok() {
+                let s = buf.as_str();
+                if s.split_once('.').is_some_and(|(_, frac)| frac.len() <= 6) {
+                    return f.write_str(s);
+                }
+            }
         }
-        let s = v.to_string();
-        if s.split_once('.').is_some_and(|(_, frac)| frac.len() <= 6) {
-            return s;
-        }
+        f.write_str(&fixed(v, 6, true))
     }
-    fixed(v, 6, true)
+}
+
+/// A small text buffer on the stack; writing past its end is an error, not a reallocation.
+struct StackText {
+    buf: [u8; 32],
+    len: usize,
+}
+
+impl Default for StackText {
+    fn default() -> Self {
+        StackText { buf: [0; 32], len: 0 }
+    }
+}
+
+impl StackText {
+    fn as_str(&self) -> &str {
+        // Only whole `&str` pieces are ever copied in, so the bytes are valid UTF-8.
+        self.buf.get(..self.len).and_then(|b| std::str::from_utf8(b).ok()).unwrap_or("")
+    }
+}
+
+impl fmt::Write for StackText {
+    fn write_str(&mut self, s: &str) -> fmt::Result {
+        let end = self.len + s.len();
+        let slot = self.buf.get_mut(self.len..end).ok_or(fmt::Error)?;
+        slot.copy_from_slice(s.as_bytes());
+        self.len = end;
+        Ok(())
+    }
 }
 
 /// `v` with exactly `decimals` decimals, or trimmed when `trim`.
@@ -153,7 +201,34 @@ pub fn robtarget(p: [f64; 3], rot: &[[f64; 3]; 3], conf: [i32; 4], arm_angle: Op
 /// A `robtarget` literal with the `orient` literal already made (emitters cache it: many
 /// targets share an orientation, and the quaternion is the costly part).
 pub fn robtarget_oriented(p: [f64; 3], orient: &str, conf: [i32; 4], arm_angle: Option<f64>) -> String {
-    format!("[{},{orient},[{},{},{},{}],{}]", pos(p), conf[0], conf[1], conf[2], conf[3], extax(arm_angle))
+    Robtarget { pos: p, orient, conf, arm_angle }.to_string()
+}
+
+/// A `robtarget` literal as a `Display` value (see [`robtarget_oriented`]), written straight
+/// into the module text.
+#[derive(Debug, Clone, Copy)]
+pub struct Robtarget<'a> {
+    /// Position (mm).
+    pub pos: [f64; 3],
+    /// The `orient` literal.
+    pub orient: &'a str,
+    /// Configuration data.
+    pub conf: [i32; 4],
+    /// Arm angle in the first external axis, or unused.
+    pub arm_angle: Option<f64>,
+}
+
+impl fmt::Display for Robtarget<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let [x, y, z] = self.pos;
+        let [c1, c4, c6, cx] = self.conf;
+        write!(f, "[[{},{},{}],{},[{c1},{c4},{c6},{cx}],[", Num(x), Num(y), Num(z), self.orient)?;
+        match self.arm_angle {
+            Some(a) => write!(f, "{}", Num(a))?,
+            None => f.write_str(UNUSED_AXIS)?,
+        }
+        f.write_str(",9E+09,9E+09,9E+09,9E+09,9E+09]]")
+    }
 }
 
 /// A `loaddata` literal of the tool's load.

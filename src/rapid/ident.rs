@@ -2,8 +2,9 @@
 //! digits and `_`), at most 32 characters, not reserved, unique without regard to case
 //! (RAPID ignores case), and shortened deterministically with a hash of the full name.
 
-use std::collections::{HashMap, HashSet};
 use std::sync::OnceLock;
+
+use rustc_hash::{FxHashMap, FxHashSet};
 
 /// RAPID's longest identifier.
 pub const MAX_IDENT: usize = 32;
@@ -31,9 +32,16 @@ pub const PREDEFINED: &[&str] = &[
 ];
 
 /// The reserved and predefined names, lowercased, for O(1) lookups.
-fn reserved_set() -> &'static HashSet<String> {
-    static SET: OnceLock<HashSet<String>> = OnceLock::new();
+fn reserved_set() -> &'static FxHashSet<String> {
+    static SET: OnceLock<FxHashSet<String>> = OnceLock::new();
     SET.get_or_init(|| RESERVED.iter().chain(PREDEFINED).map(|r| r.to_ascii_lowercase()).collect())
+}
+
+/// The longest reserved or predefined name: longer names need no set lookup (most derived
+/// names are longer).
+fn reserved_max_len() -> usize {
+    static LEN: OnceLock<usize> = OnceLock::new();
+    *LEN.get_or_init(|| RESERVED.iter().chain(PREDEFINED).map(|r| r.len()).max().unwrap_or(0))
 }
 
 /// True when `s` is a reserved word or a predefined name (case-insensitively).
@@ -52,7 +60,7 @@ fn is_legal_lower(s: &str, lower: &str) -> bool {
     s.as_bytes().first().is_some_and(|c| c.is_ascii_alphabetic())
         && s.len() <= MAX_IDENT
         && s.bytes().all(|c| c.is_ascii_alphanumeric() || c == b'_')
-        && !reserved_set().contains(lower)
+        && (lower.len() > reserved_max_len() || !reserved_set().contains(lower))
 }
 
 /// 32-bit FNV-1a: a fixed, dependency-free hash so that shortened names are the same on
@@ -76,11 +84,23 @@ pub fn clean(raw: &str) -> String {
 
 /// [`clean`] appended to `out`.
 fn clean_into(raw: &str, out: &mut String) {
+    // Most parts (skill names, numbers, arm names, state names) are already clean.
+    let bytes = raw.as_bytes();
+    if bytes.first().is_some_and(u8::is_ascii_alphanumeric)
+        && bytes.last().is_some_and(u8::is_ascii_alphanumeric)
+        && !raw.contains("__")
+        && bytes.iter().all(|&b| b.is_ascii_alphanumeric() || b == b'_')
+    {
+        out.push_str(raw);
+        return;
+    }
     let start = out.len();
     let mut last_us = true;
-    for c in raw.chars() {
-        if c.is_ascii_alphanumeric() {
-            out.push(c);
+    // Bytes, not chars: a non-ASCII character is a run of non-alphanumeric bytes, which
+    // becomes one `_` exactly as the character alone would.
+    for &b in bytes {
+        if b.is_ascii_alphanumeric() {
+            out.push(char::from(b));
             last_us = false;
         } else if !last_us {
             out.push('_');
@@ -101,14 +121,18 @@ fn with_hash(stem: &str, key: &str) -> String {
 }
 
 /// Allocates identifiers for one module: the same (kind, key) always gets the same name,
-/// different keys never get names equal without regard to case. Each name costs O(1)
-/// hash lookups (plus its length); only a new name allocates.
+/// different keys never get names equal without regard to case. Each name costs two hash
+/// lookups on first use and one after (plus its length); only a new name allocates. The
+/// tables use FxHash: the keys are short strings that the emitter builds itself, so a
+/// fast non-keyed hash is safe here and SipHash was a fifth of the emission time.
 #[derive(Debug, Default, Clone)]
 pub struct Namer {
     /// Lowercased names already given out.
-    taken: HashSet<String>,
-    /// prefix, U+001E, key -> name.
-    given: HashMap<String, String>,
+    taken: FxHashSet<String>,
+    /// prefix, U+001E, key -> index into `names`.
+    given: FxHashMap<Box<str>, usize>,
+    /// The names given out, in order.
+    names: Vec<String>,
     /// Scratch buffer for the lookup key.
     scratch: String,
 }
@@ -124,6 +148,7 @@ impl Namer {
     pub fn reserve_names(&mut self, n: usize) {
         self.taken.reserve(n);
         self.given.reserve(n);
+        self.names.reserve(n);
     }
 
     /// Marks a fixed name (one the emitter writes itself) as taken.
@@ -151,12 +176,18 @@ impl Namer {
             }
             scratch.push_str(p);
         }
-        if !self.given.contains_key(scratch.as_str()) {
-            let candidate = self.allocate(prefix, parts, &scratch[key_start..]);
-            self.given.insert(scratch.clone(), candidate);
-        }
+        let index = match self.given.get(scratch.as_str()) {
+            Some(&i) => i,
+            None => {
+                let candidate = self.allocate(prefix, parts, scratch.get(key_start..).unwrap_or(""));
+                let i = self.names.len();
+                self.names.push(candidate);
+                self.given.insert(Box::from(scratch.as_str()), i);
+                i
+            }
+        };
         self.scratch = scratch;
-        self.given.get(self.scratch.as_str()).map_or("", String::as_str)
+        self.names.get(index).map_or("", String::as_str)
     }
 
     fn allocate(&mut self, prefix: &str, parts: &[&str], key: &str) -> String {
@@ -182,23 +213,22 @@ impl Namer {
         // The cleaned name is kept when it fits; a hash of the full key is added only when it
         // does not fit or is already taken (then the hash tells the two apart).
         let mut candidate = if stem.len() <= MAX_IDENT { stem.clone() } else { with_hash(&stem, key) };
-        let mut lower = candidate.to_ascii_lowercase();
         // Bounded: each round changes the hash input; 64 rounds cannot all collide in practice,
         // and the last fallback is a counter no other name uses.
         let mut round = 0u32;
-        while !is_legal_lower(&candidate, &lower) || self.taken.contains(&lower) {
+        loop {
+            let lower = candidate.to_ascii_lowercase();
+            // `insert` is the "not taken" test and the claim in one lookup.
+            if (is_legal_lower(&candidate, &lower) && self.taken.insert(lower)) || round > 128 {
+                break;
+            }
             round += 1;
             candidate = if round < 64 {
                 with_hash(&stem, &format!("{key}#{round}"))
             } else {
                 format!("{}{}", prefix, self.taken.len() + round as usize)
             };
-            lower = candidate.to_ascii_lowercase();
-            if round > 128 {
-                break;
-            }
         }
-        self.taken.insert(lower);
         candidate
     }
 }

@@ -188,3 +188,39 @@ fn offline_weights_invert_the_jacobian_transpose() {
     assert!(weights_from_jacobian(&[vec![1.0], vec![], vec![], vec![], vec![], vec![]]).is_none());
     assert!(weights_from_jacobian(&std::array::from_fn(|_| vec![f64::NAN])).is_none());
 }
+
+#[test]
+fn writer_regions_come_in_opening_order_with_their_last_lines() {
+    use super::map::Origin;
+    use super::writer::Writer;
+    let named = |s: &str| Origin { state: Some(s.to_string()), ..Origin::default() };
+    let mut w = Writer::new("M", 2);
+    w.line("a");
+    w.begin(named("outer"));
+    w.open("PROC p()");
+    w.begin(named("inner"));
+    w.line("x := 1;");
+    w.line("y := 2;");
+    w.end();
+    w.begin(named("second"));
+    w.line("z := 3;");
+    w.end();
+    w.close("ENDPROC");
+    w.end();
+    w.begin(named("unclosed"));
+    w.line("b");
+    let (text, regions) = w.finish();
+    assert_eq!(text, "a\nPROC p()\n  x := 1;\n  y := 2;\n  z := 3;\nENDPROC\nb\n");
+    let got: Vec<(usize, usize, Option<&str>)> = regions.iter().map(|r| (r.start_line, r.end_line, r.origin.state.as_deref())).collect();
+    assert_eq!(got, [(2, 6, Some("outer")), (3, 4, Some("inner")), (5, 5, Some("second")), (7, 7, Some("unclosed"))]);
+    assert!(regions.iter().all(|r| r.module == "M"));
+}
+
+#[test]
+fn the_number_display_writes_what_num_returns() {
+    for v in [0.0, -0.0, 1.0, -3.0, 0.8, 1.0 / 3.0, -12.3456789, 1e-300, 2.5e-7, 999_999_999.5, 1e12, -1e15] {
+        assert_eq!(format!("{}", format::Num(v)), format::fixed(v, 6, true), "{v:e}");
+    }
+    let t = format::Robtarget { pos: [1.5, -2.0, 3.0], orient: "[1,0,0,0]", conf: [0, -1, 0, 4], arm_angle: Some(-135.0) };
+    assert_eq!(t.to_string(), "[[1.5,-2,3],[1,0,0,0],[0,-1,0,4],[-135,9E+09,9E+09,9E+09,9E+09,9E+09]]");
+}

@@ -1,5 +1,8 @@
 //! A small builder for one RAPID module: fixed indentation (2 or 4 spaces), LF line
 //! endings, one statement per line, and line numbers for the source map.
+//!
+//! Source-map regions are recorded in the order they begin, which is the order the map
+//! lists them in (outermost first), so nothing is sorted at the end.
 
 use std::fmt::{self, Write as _};
 
@@ -12,9 +15,9 @@ pub struct Writer {
     level: usize,
     out: String,
     lines: usize,
-    /// Source-map regions opened and not yet closed: (first line, origin).
-    open: Vec<(usize, Origin)>,
-    /// Closed regions.
+    /// Source-map regions opened and not yet closed: their indices in `regions`.
+    open: Vec<usize>,
+    /// Regions in the order they were opened; an open one has its end line still to come.
     pub regions: Vec<MapEntry>,
     module: String,
 }
@@ -22,7 +25,36 @@ pub struct Writer {
 impl Writer {
     /// A writer for module `module` with `indent` spaces per level.
     pub fn new(module: &str, indent: usize) -> Self {
-        Writer { indent, level: 0, out: String::new(), lines: 0, open: Vec::new(), regions: Vec::new(), module: module.to_string() }
+        Writer::with_capacity(module, indent, 0)
+    }
+
+    /// A writer whose buffer has room for `bytes` bytes of text from the start, so that a
+    /// large module is not copied again and again while its buffer grows.
+    pub fn with_capacity(module: &str, indent: usize, bytes: usize) -> Self {
+        Writer {
+            indent,
+            level: 0,
+            out: String::with_capacity(bytes),
+            lines: 0,
+            open: Vec::new(),
+            regions: Vec::new(),
+            module: module.to_string(),
+        }
+    }
+
+    /// Makes room for about `n` more source-map regions.
+    pub fn reserve_regions(&mut self, n: usize) {
+        self.regions.reserve(n);
+    }
+
+    /// Bytes written so far.
+    pub fn len(&self) -> usize {
+        self.out.len()
+    }
+
+    /// True when nothing has been written.
+    pub fn is_empty(&self) -> bool {
+        self.out.is_empty()
     }
 
     /// Sets the indentation level (the number of enclosing blocks).
@@ -60,14 +92,21 @@ impl Writer {
     }
 
     fn pad(&mut self) {
-        self.out.extend(std::iter::repeat_n(' ', self.level * self.indent));
+        // Pushed from a constant slice, not char by char: nearly every line is indented.
+        const SPACES: &str = "                                                                ";
+        let mut n = self.level * self.indent;
+        while n > 0 {
+            let k = n.min(SPACES.len());
+            self.out.push_str(SPACES.get(..k).unwrap_or(""));
+            n -= k;
+        }
     }
 
     /// Ends the line begun at byte `start`: line breaks in it become spaces (both are ASCII,
     /// so replacing them in place keeps the text valid UTF-8 and the same length).
     fn end_line(&mut self, start: usize) {
         if let Some(tail) = self.out.get(start..) {
-            if tail.bytes().any(|b| b == b'\n' || b == b'\r') {
+            if memchr::memchr2(b'\n', b'\r', tail.as_bytes()).is_some() {
                 let clean = tail.replace(['\n', '\r'], " ");
                 self.out.truncate(start);
                 self.out.push_str(&clean);
@@ -134,22 +173,26 @@ impl Writer {
 
     /// Starts a source-map region at the next line.
     pub fn begin(&mut self, origin: Origin) {
-        self.open.push((self.next_line(), origin));
+        let start = self.next_line();
+        self.open.push(self.regions.len());
+        self.regions.push(MapEntry { module: self.module.clone(), start_line: start, end_line: start, origin });
     }
 
     /// Ends the innermost region at the last line written.
     pub fn end(&mut self) {
-        if let Some((start, origin)) = self.open.pop() {
-            self.regions.push(MapEntry { module: self.module.clone(), start_line: start, end_line: self.lines, origin });
+        if let Some(i) = self.open.pop() {
+            if let Some(r) = self.regions.get_mut(i) {
+                r.end_line = self.lines;
+            }
         }
     }
 
-    /// The text written, with every region closed.
+    /// The text written, with every region closed. Regions are in the order they began:
+    /// by first line, and an enclosing region before the regions inside it.
     pub fn finish(mut self) -> (String, Vec<MapEntry>) {
         while !self.open.is_empty() {
             self.end();
         }
-        self.regions.sort_by_key(|r| (r.start_line, std::cmp::Reverse(r.end_line)));
         (self.out, self.regions)
     }
 }
