@@ -1,4 +1,9 @@
 //! RAPID emission speed: the dual-arm example program and a 10,000-action program.
+//!
+//! With `SKILLC_RAPID_CPU=N` set, the bench instead emits each plan of
+//! `SKILLC_RAPID_CPU_SIZES` (default `1000,10000`) actions N times and prints the on-CPU
+//! time per emission from `/proc/thread-self/schedstat`: on a machine shared with other
+//! work, wall-clock medians move with the load, on-CPU time much less.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -35,7 +40,44 @@ fn large(n: usize) -> RapidProgram {
     p
 }
 
+/// (on-CPU ns, waiting-for-CPU ns) of this thread so far, where the kernel reports them.
+fn schedstat() -> Option<(u64, u64)> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let mut it = s.split_whitespace().map(|v| v.parse::<u64>().ok());
+    Some((it.next()??, it.next()??))
+}
+
+/// The `SKILLC_RAPID_CPU` mode: on-CPU time per emission, no criterion run.
+fn cpu_times(runs: usize) {
+    let sizes = std::env::var("SKILLC_RAPID_CPU_SIZES").unwrap_or_else(|_| "1000,10000".into());
+    for n in sizes.split(',').filter_map(|v| v.trim().parse::<usize>().ok()) {
+        let p = large(n);
+        let opts = Options { force: fixtures::estimated(&p), ..Options::default() };
+        let bytes = emit_program(&p, &opts).map(|e| e.main.text.len()).unwrap_or(0);
+        let (Some((cpu0, wait0)), t0) = (schedstat(), std::time::Instant::now()) else {
+            eprintln!("no /proc/thread-self/schedstat");
+            return;
+        };
+        for _ in 0..runs {
+            criterion::black_box(emit_program(&p, &opts).map(|e| e.main.text.len()).unwrap_or(0));
+        }
+        let wall = t0.elapsed().as_secs_f64() * 1e3 / runs as f64;
+        let (cpu1, wait1) = schedstat().unwrap_or((cpu0, wait0));
+        let per = |a: u64, b: u64| (b - a) as f64 / 1e6 / runs as f64;
+        println!(
+            "rapid_emit_large/{n}_actions: {:.1} ms on-CPU per emission, {:.1} ms wall, {:.1} ms waiting for a CPU ({runs} runs, main module {bytes} bytes)",
+            per(cpu0, cpu1),
+            wall,
+            per(wait0, wait1)
+        );
+    }
+}
+
 fn bench(c: &mut Criterion) {
+    if let Some(runs) = std::env::var("SKILLC_RAPID_CPU").ok().and_then(|v| v.parse::<usize>().ok()) {
+        cpu_times(runs.max(1));
+        return;
+    }
     let small = fixtures::dual_arm();
     let opts = Options { force: fixtures::estimated(&small), ..Options::default() };
     c.bench_function("rapid_emit_dual_arm_example", |b| b.iter(|| emit_program(&small, &opts).map(|e| e.main.text.len())));

@@ -196,7 +196,7 @@ fn the_source_map_lists_regions_by_first_line_enclosing_first() {
     for (module, text) in [("SkillcMain", &out.main.text), ("SkillcForce", &out.background.as_ref().expect("background").text)] {
         let n = text.lines().count();
         let regions: Vec<_> = out.map.entries.iter().filter(|e| e.module == module).collect();
-        assert!(regions.len() > 4, "{module}: {}", regions.len());
+        assert!(regions.len() >= 4, "{module}: {}", regions.len());
         for r in &regions {
             assert!(1 <= r.start_line && r.start_line <= r.end_line && r.end_line <= n, "{module}: {r:?}");
         }

@@ -8,7 +8,7 @@ use super::emit::{arm_uses_force, ArmNames};
 use super::error::RapidError;
 use super::format::{comment_text, num, string_literal};
 use super::ident::is_legal;
-use super::map::{MapEntry, Origin};
+use super::map::{MapEntry, Origin, Text};
 use super::model::{RapidProgram, Step};
 use super::writer::Writer;
 use super::{ForceSource, Module, Options};
@@ -112,7 +112,7 @@ pub fn module(prog: &RapidProgram, opts: &Options, names: &[ArmNames]) -> (Modul
     for (ai, arm) in &arms {
         let n = &names[*ai];
         w.blank();
-        w.begin(Origin { arm: Some(arm.name.clone()), ..Origin::default() });
+        w.begin(Origin { arm: Some(Text::from(arm.name.as_str())), ..Origin::default() });
         w.comment_fmt(format_args!("Arm {} ({})", comment_text(&arm.name), arm.task));
         for d in n.shared_decls() {
             w.line(&d);
@@ -178,7 +178,7 @@ pub fn module(prog: &RapidProgram, opts: &Options, names: &[ArmNames]) -> (Modul
         let n = &names[*ai];
         let f = &n.force;
         w.blank();
-        w.begin(Origin { arm: Some(arm.name.clone()), ..Origin::default() });
+        w.begin(Origin { arm: Some(Text::from(arm.name.as_str())), ..Origin::default() });
         w.comment_fmt(format_args!("contact wrench of arm {}", comment_text(&arm.name)));
         w.open_fmt(format_args!("PROC {}()", n.bg_proc));
         match &opts.force {

@@ -13,9 +13,9 @@ use rustc_hash::FxHashMap;
 use super::background;
 use super::error::RapidError;
 use super::force_control;
-use super::format::{self, comment_text, num, string_literal, Num};
+use super::format::{self, comment_text, num, string_literal, Digits, NumText};
 use super::ident::{is_legal, Namer};
-use super::map::{Origin, SourceMap};
+use super::map::{Origin, SourceMap, Text};
 use super::model::{ArmProgram, Coordination, RapidProgram, SkillInstance, State, Step, Transition};
 use super::writer::Writer;
 use super::{Emitted, Gripper, Module, Options, Target};
@@ -152,7 +152,8 @@ struct Emitter<'a> {
     opts: &'a Options,
     namer: Namer,
     errors: Vec<RapidError>,
-    /// Module-level declarations found while writing the PROCs (level 1).
+    /// The module head: the fixed declarations, then those found while writing the PROCs
+    /// (level 1).
     decls: Writer,
     /// wobjdata literal -> (wobj name, frame constant name).
     wobjs: FxHashMap<String, (String, String)>,
@@ -173,6 +174,8 @@ struct Emitter<'a> {
     keys: FxHashMap<usize, Rc<[String; 3]>>,
     /// Reused buffer for the `t<i>c<j>` part of threshold names.
     tag_buf: String,
+    /// Arm names for the source map, by arm index (shared by every region of the arm).
+    arm_texts: Vec<Text>,
 }
 
 /// Emits the motion module (and the background module where forces are needed).
@@ -197,6 +200,7 @@ pub fn emit(prog: &RapidProgram, opts: &Options) -> Result<Emitted, Vec<RapidErr
         searched: false,
         keys: FxHashMap::default(),
         tag_buf: String::new(),
+        arm_texts: prog.arms.iter().map(|a| Text::from(a.name.as_str())).collect(),
     };
     for f in FIXED {
         e.namer.reserve(f);
@@ -382,14 +386,24 @@ impl<'a> Emitter<'a> {
             Step::Skill(i) => (s + i.states.len(), n + 1),
             Step::Sync(_) => (s, n),
         });
-        self.decls = Writer::with_capacity(&opts.module, indent, (expected.saturating_mul(110)).min(1 << 30));
-        self.decls.set_level(1);
+        let head_bytes = expected.saturating_mul(110).saturating_add(8192).min(1 << 30);
         let arm_names: Vec<ArmNames> = prog.arms.iter().map(|a| ArmNames::new(&mut self.namer, a)).collect();
         let needs_force = self.opts.target == Target::Robotware && program_uses_force(prog);
         self.uses_force_pers = needs_force;
 
-        // PROCs first (they discover the constants), declarations after; assembled below.
-        let mut procs = Writer::with_capacity(&opts.module, indent, (states.saturating_mul(800).saturating_add(instances.saturating_mul(1200))).min(1 << 30));
+        // The head of the module (everything before the PROCs) goes into one writer: the
+        // fixed declarations first, then the constants the PROCs declare as they are written,
+        // then the net's state variables (their size is known only after the PROCs).
+        let proc_bytes = states.saturating_mul(800).saturating_add(instances.saturating_mul(1200)).min(1 << 30);
+        // The head's buffer becomes the module text: it has room for the PROCs, which are
+        // copied in once at the end (the smaller copy would be the head, but it must come
+        // first and its constants are found while the PROCs are written).
+        let mut head = Writer::with_capacity(&opts.module, indent, head_bytes.saturating_add(proc_bytes));
+        head.line_fmt(format_args!("MODULE {}", opts.module));
+        head.set_level(1);
+        self.declarations(&mut head, &arm_names, needs_force);
+        self.decls = head;
+        let mut procs = Writer::with_capacity(&opts.module, indent, proc_bytes);
         procs.reserve_regions(states.saturating_add(instances.saturating_mul(3)).min(1 << 24));
         procs.set_level(1);
         self.main_proc(&mut procs, &arm_names);
@@ -413,33 +427,21 @@ impl<'a> Emitter<'a> {
             }
         }
 
-        let mut head = Writer::new(&opts.module, indent);
-        head.set_level(1);
-        self.declarations(&mut head, &arm_names, needs_force);
+        let mut head = std::mem::replace(&mut self.decls, Writer::new(&opts.module, indent));
+        self.state_declarations(&mut head);
 
         // Every line the writer counts ends in the one `\n` it wrote (line breaks inside a
         // line become spaces), so its line count is the text's.
         let head_lines = head.lines();
-        let (head_text, head_regions) = head.finish();
+        let (mut text, mut entries) = head.finish();
         let (proc_text, proc_regions) = procs.finish();
-        let mut text = String::with_capacity(opts.module.len() + head_text.len() + proc_text.len() + 20);
-        text.push_str("MODULE ");
-        text.push_str(&opts.module);
-        text.push('\n');
-        text.push_str(&head_text);
-        drop(head_text);
         text.push_str(&proc_text);
         drop(proc_text);
         text.push_str("ENDMODULE\n");
-        let mut entries = Vec::with_capacity(head_regions.len() + proc_regions.len());
-        for mut r in head_regions {
-            r.start_line += 1;
-            r.end_line += 1;
-            entries.push(r);
-        }
+        entries.reserve(proc_regions.len());
         for mut r in proc_regions {
-            r.start_line += 1 + head_lines;
-            r.end_line += 1 + head_lines;
+            r.start_line += head_lines;
+            r.end_line += head_lines;
             entries.push(r);
         }
         let mut map = SourceMap { entries };
@@ -503,9 +505,9 @@ impl<'a> Emitter<'a> {
                 }
             }
         }
-        for (arm, n) in prog.arms.iter().zip(arm_names) {
+        for (ai, (arm, n)) in prog.arms.iter().zip(arm_names).enumerate() {
             w.blank();
-            w.begin(Origin { arm: Some(arm.name.clone()), ..Origin::default() });
+            w.begin(Origin { arm: Some(self.arm_text(ai + 1, arm)), ..Origin::default() });
             w.comment_fmt(format_args!("Arm {} ({}, {})", comment_text(&arm.name), arm.task, arm.mech_unit));
             w.line_fmt(format_args!("TASK PERS tooldata {} := {};", n.tool, format::tooldata(&arm.tool)));
             if opts.target == Target::ForceControl {
@@ -518,8 +520,11 @@ impl<'a> Emitter<'a> {
         }
         w.blank();
         w.comment("Task frames, speeds, targets and thresholds");
-        let decls = std::mem::replace(&mut self.decls, Writer::new(&opts.module, indent_of(opts)));
-        w.append(decls);
+    }
+
+    /// The declarations after the PROCs' constants: the state of the running net.
+    fn state_declarations(&mut self, w: &mut Writer) {
+        let opts = self.opts;
         w.blank();
         w.comment("State of the running net");
         w.line("VAR num n_state := 0;");
@@ -565,7 +570,7 @@ impl<'a> Emitter<'a> {
     }
 
     fn arm_proc(&mut self, w: &mut Writer, arm: &ArmProgram, arm_number: usize, n: &ArmNames) {
-        w.begin(Origin { arm: Some(arm.name.clone()), ..Origin::default() });
+        w.begin(Origin { arm: Some(self.arm_text(arm_number, arm)), ..Origin::default() });
         w.comment_fmt(format_args!("Skill sequence of arm {} (task {})", comment_text(&arm.name), arm.task));
         w.open_fmt(format_args!("PROC {}()", n.sequence));
         w.line("ConfL \\Off;");
@@ -612,10 +617,10 @@ impl<'a> Emitter<'a> {
                     let (proc_name, _) = self.inst_names(arm, inst);
                     let label = format!("{} #{}", inst.skill, inst.number);
                     w.begin(Origin {
-                        arm: Some(arm.name.clone()),
-                        task: Some(inst.task.clone()),
-                        action: inst.actions.first().cloned(),
-                        skill: Some(label.clone()),
+                        arm: Some(self.arm_text(arm_number, arm)),
+                        task: Some(Text::from(inst.task.as_str())),
+                        action: inst.actions.first().map(|a| Text::from(a.as_str())),
+                        skill: Some(Text::from(label.as_str())),
                         state: None,
                     });
                     w.comment_fmt(format_args!("task {}, skill {}", comment_text(&inst.task), comment_text(&label)));
@@ -650,6 +655,11 @@ impl<'a> Emitter<'a> {
         w.close("ENDPROC");
         w.end();
         w.blank();
+    }
+
+    /// The source-map text of arm number `arm_number` (1-based).
+    fn arm_text(&self, arm_number: usize, arm: &ArmProgram) -> Text {
+        arm_number.checked_sub(1).and_then(|i| self.arm_texts.get(i)).cloned().unwrap_or_else(|| Text::from(arm.name.as_str()))
     }
 
     /// Name key of an instance: skill, number, arm; a repeated (skill, number, arm), as an
@@ -743,11 +753,16 @@ impl<'a> Emitter<'a> {
             retry_consts.push((edge + 1, *ti, c));
         }
 
+        // Region texts made once per skill and shared by its regions.
+        let arm_t = self.arm_text(arm_number, arm);
+        let task_t = Text::from(inst.task.as_str());
+        let label_t = Text::from(label.as_str());
+        let acts_t: Vec<Text> = inst.actions.iter().map(|a| Text::from(a.as_str())).collect();
         let origin = Origin {
-            arm: Some(arm.name.clone()),
-            task: Some(inst.task.clone()),
-            action: inst.actions.first().cloned(),
-            skill: Some(label.clone()),
+            arm: Some(arm_t.clone()),
+            task: Some(task_t.clone()),
+            action: acts_t.first().cloned(),
+            skill: Some(label_t.clone()),
             state: None,
         };
         // Skill PROC: initialise, run the net, count retries.
@@ -780,7 +795,7 @@ impl<'a> Emitter<'a> {
                 w.comment_fmt(format_args!("retry {} -> {}, at most {} times", comment_text(from), comment_text(to), t.max.unwrap_or(0)));
                 w.open_fmt(format_args!("IF n_retry{{{edge}}} < {c} THEN"));
                 w.line_fmt(format_args!("n_retry{{{edge}}} := n_retry{{{edge}}} + 1;"));
-                w.line_fmt(format_args!("n_state := {};", t.to + 1));
+                w.line_parts(&["n_state := ", Digits::new(t.to as u64 + 1).as_str(), ";"]);
                 w.line("ResetRetryCount;");
                 w.line("RETRY;");
                 w.close("ENDIF");
@@ -805,13 +820,13 @@ impl<'a> Emitter<'a> {
         w.open("TEST n_state");
         for (si, state) in inst.states.iter().enumerate() {
             w.begin(Origin {
-                arm: Some(arm.name.clone()),
-                task: Some(inst.task.clone()),
-                action: Some(action_of(inst, state)),
-                skill: Some(label.clone()),
-                state: Some(state.name.clone()),
+                arm: Some(arm_t.clone()),
+                task: Some(task_t.clone()),
+                action: Some(acts_t.get(state.action).or(acts_t.first()).cloned().unwrap_or_else(|| Text::from(""))),
+                skill: Some(label_t.clone()),
+                state: Some(Text::from(state.name.as_str())),
             });
-            w.mid_fmt(format_args!("CASE {}:", si + 1));
+            w.mid_parts(&["CASE ", Digits::new(si as u64 + 1).as_str(), ":"]);
             self.state_block(w, &ctx, si, state, &retry_consts);
             w.end();
         }
@@ -834,9 +849,9 @@ impl<'a> Emitter<'a> {
 
     fn state_block(&mut self, w: &mut Writer, ctx: &InstCtx, si: usize, state: &State, retry_consts: &[(usize, usize, String)]) {
         let inst = ctx.inst;
-        let what = match (state.kind, state.command) {
-            (k, Some(c)) => format!("{} {}", k.name(), c.name()),
-            (k, None) => k.name().to_string(),
+        let (sep, command) = match state.command {
+            Some(c) => (" ", c.name()),
+            None => ("", ""),
         };
         let marks = match (state.interrupt, state.unproductive) {
             (true, true) => ", interrupt, unproductive",
@@ -844,8 +859,8 @@ impl<'a> Emitter<'a> {
             (false, true) => ", unproductive",
             _ => "",
         };
-        w.comment_fmt(format_args!("state {} ({what}{marks})", comment_text(&state.name)));
-        w.comment_fmt(format_args!("action {}", comment_text(action_ref(inst, state))));
+        w.comment_parts(&["state ", &comment_text(&state.name), " (", state.kind.name(), sep, command, marks, ")"]);
+        w.comment_parts(&["action ", &comment_text(action_ref(inst, state))]);
         let exits = sorted_exits(inst, si);
         match state.kind {
             StateKind::Goal => {
@@ -862,7 +877,7 @@ impl<'a> Emitter<'a> {
         // Values the guards read.
         let dims = exits.iter().flat_map(|(_, t)| t.conditions.iter()).fold(crate::dims::DimSet::EMPTY, |a, c| a.union(c.dims()));
         if dims.iter().any(|d| d.is_pose()) {
-            w.line_fmt(format_args!("p_cur := CRobT(\\Tool:={} \\WObj:={});", ctx.names.tool, ctx.wobj));
+            w.line_parts(&["p_cur := CRobT(\\Tool:=", &ctx.names.tool, " \\WObj:=", &ctx.wobj, ");"]);
         }
         let fc_block = self.opts.target == Target::ForceControl
             && state.kind == StateKind::Motion
@@ -888,8 +903,8 @@ impl<'a> Emitter<'a> {
             let conditional = self.guard(ctx, *ti, t, &mut guard);
             match (conditional, opened) {
                 (false, false) => {}
-                (true, false) => w.open_fmt(format_args!("IF {guard} THEN")),
-                (true, true) => w.mid_fmt(format_args!("ELSEIF {guard} THEN")),
+                (true, false) => w.open_parts(&["IF ", &guard, " THEN"]),
+                (true, true) => w.mid_parts(&["ELSEIF ", &guard, " THEN"]),
                 (false, true) => {
                     w.mid("ELSE");
                     closed_by_else = true;
@@ -897,12 +912,12 @@ impl<'a> Emitter<'a> {
             }
             opened |= conditional;
             let to = inst.states.get(t.to).map_or("", |s| s.name.as_str());
-            w.comment_fmt(format_args!("-> {} ({})", comment_text(to), kind_name(t.kind)));
+            w.comment_parts(&["-> ", &comment_text(to), " (", kind_name(t.kind), ")"]);
             if let Some((edge, _, _)) = retry_consts.iter().find(|(_, rti, _)| rti == ti) {
                 w.line_fmt(format_args!("n_retry_edge := {edge};"));
                 w.line("RAISE e_skc_retry;");
             } else {
-                w.line_fmt(format_args!("n_state := {};", t.to + 1));
+                w.line_parts(&["n_state := ", Digits::new(t.to as u64 + 1).as_str(), ";"]);
             }
             if !conditional {
                 break;
@@ -941,11 +956,15 @@ impl<'a> Emitter<'a> {
             if n > 1 {
                 out.push('(');
             }
+            // Each transition is guarded once (in its source state), and the instance key
+            // is unique in the module, so a threshold's constant names are asked for once
+            // when the condition compares each dimension once.
+            let once = c.dims().len() == n;
             for (k, th) in c.thresholds.iter().enumerate() {
                 if k > 0 {
                     out.push_str(joiner);
                 }
-                self.comparison(ctx, ti, ci, c.op, th, out);
+                self.comparison(ctx, ti, ci, c.op, th, once, out);
             }
             if n > 1 {
                 out.push(')');
@@ -957,24 +976,28 @@ impl<'a> Emitter<'a> {
         true
     }
 
-    /// One threshold comparison, its constants declared.
-    fn comparison(&mut self, ctx: &InstCtx, ti: usize, ci: usize, op: Op, th: &super::model::Threshold, out: &mut String) {
+    /// One threshold comparison, its constants declared. `once`: the constants' keys cannot
+    /// come again, so their names need no entry in the namer's key table (most of a large
+    /// module's names are these).
+    #[allow(clippy::too_many_arguments)]
+    fn comparison(&mut self, ctx: &InstCtx, ti: usize, ci: usize, op: Op, th: &super::model::Threshold, once: bool, out: &mut String) {
         use std::fmt::Write as _;
         let d = th.dim;
         self.tag_buf.clear();
         let _ = write!(self.tag_buf, "t{ti}c{ci}");
         let tag = self.tag_buf.as_str();
         let [k0, k1, k2] = &*ctx.key;
-        let name = self.namer.name_ref("c_", &[k0, k1, k2, tag, d.name()]);
-        self.decls.line_fmt(format_args!("CONST num {name} := {};", Num(th.value)));
+        let name = if once { self.namer.fresh_name_ref("c_", &[k0, k1, k2, tag, d.name()]) } else { self.namer.name_ref("c_", &[k0, k1, k2, tag, d.name()]) };
+        self.decls.line_parts(&["CONST num ", name, " := ", NumText::new(th.value).as_str(), ";"]);
         match op {
             Op::Eq | Op::Ne => {
                 out.push_str("Abs(");
                 Self::current(self.opts.target, ctx, d, out);
                 out.push_str(" - ");
                 out.push_str(name);
-                let tol = self.namer.name_ref("c_", &[k0, k1, k2, tag, d.name(), "tol"]);
-                self.decls.line_fmt(format_args!("CONST num {tol} := {};", Num(th.tolerance)));
+                let parts: [&str; 6] = [k0, k1, k2, tag, d.name(), "tol"];
+                let tol = if once { self.namer.fresh_name_ref("c_", &parts) } else { self.namer.name_ref("c_", &parts) };
+                self.decls.line_parts(&["CONST num ", tol, " := ", NumText::new(th.tolerance).as_str(), ";"]);
                 let cmp = if op == Op::Eq { "<=" } else { ">" };
                 let _ = write!(out, ") {cmp} {tol}");
             }

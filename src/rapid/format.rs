@@ -29,26 +29,81 @@ pub struct Num(pub f64);
 
 impl fmt::Display for Num {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let v = self.0;
+        f.write_str(NumText::new(self.0).as_str())
+    }
+}
+
+/// The text of [`num`], on the stack for every value the emitter meets in practice: the
+/// hot lines of a large module push it without the formatting machinery.
+pub struct NumText(NumRepr);
+
+enum NumRepr {
+    Stack(StackText),
+    Heap(String),
+}
+
+impl NumText {
+    /// The text of `v`.
+    pub fn new(v: f64) -> Self {
         // Fast path, same text as `fixed(v, 6, true)`: integers print as integers, and below
         // 1e9 (where an ulp is far below 0.5e-6) a shortest round-trip form with at most 6
         // decimals is exactly what rounding to 6 decimals and trimming zeros gives.
         if v.is_finite() && v.abs() < 1e9 {
-            if v == v.trunc() {
-                // |v| < 1e9, so the conversion is exact.
-                return fmt::Display::fmt(&(v as i64), f);
-            }
             let mut buf = StackText::default();
+            if v == v.trunc() {
+                // |v| < 1e9, so the conversion is exact; -0 becomes 0.
+                let i = v as i64;
+                if i < 0 {
+                    let _ = buf.write_str("-");
+                }
+                let _ = buf.write_str(Digits::new(i.unsigned_abs()).as_str());
+                return NumText(NumRepr::Stack(buf));
+            }
             // A shortest form with at most 6 decimals has at most 17 characters below 1e9;
             // one that does not fit has more decimals and takes the slow path.
-            if write!(buf, "{v}").is_ok() {
-                let s = buf.as_str();
-                if s.split_once('.').is_some_and(|(_, frac)| frac.len() <= 6) {
-                    return f.write_str(s);
-                }
+            if write!(buf, "{v}").is_ok() && buf.as_str().split_once('.').is_some_and(|(_, frac)| frac.len() <= 6) {
+                return NumText(NumRepr::Stack(buf));
             }
         }
-        f.write_str(&fixed(v, 6, true))
+        NumText(NumRepr::Heap(fixed(v, 6, true)))
+    }
+
+    /// The text.
+    pub fn as_str(&self) -> &str {
+        match &self.0 {
+            NumRepr::Stack(b) => b.as_str(),
+            NumRepr::Heap(s) => s.as_str(),
+        }
+    }
+}
+
+/// The decimal digits of an unsigned integer, on the stack.
+pub struct Digits {
+    buf: [u8; 20],
+    start: usize,
+}
+
+impl Digits {
+    /// The digits of `n`.
+    pub fn new(n: u64) -> Self {
+        let mut buf = [b'0'; 20];
+        let mut start = buf.len();
+        let mut n = n;
+        loop {
+            start -= 1;
+            // `n % 10` is below 10.
+            buf[start] = b'0' + (n % 10) as u8;
+            n /= 10;
+            if n == 0 || start == 0 {
+                break;
+            }
+        }
+        Digits { buf, start }
+    }
+
+    /// The digits as text.
+    pub fn as_str(&self) -> &str {
+        self.buf.get(self.start..).and_then(|b| std::str::from_utf8(b).ok()).unwrap_or("0")
     }
 }
 
@@ -112,11 +167,18 @@ pub fn comment_text(raw: &str) -> Cow<'_, str> {
 /// True when [`sanitize`] would return `raw` unchanged: printable ASCII without `"` or `\`,
 /// no leading, trailing or double spaces, at most `max` characters. Most names are.
 fn is_clean(raw: &str, max: usize) -> bool {
-    raw.len() <= max
-        && !raw.starts_with(' ')
-        && !raw.ends_with(' ')
-        && !raw.contains("  ")
-        && raw.bytes().all(|b| (b' '..=b'~').contains(&b) && b != b'"' && b != b'\\')
+    let bytes = raw.as_bytes();
+    if bytes.len() > max || bytes.first() == Some(&b' ') || bytes.last() == Some(&b' ') {
+        return false;
+    }
+    let mut last_space = false;
+    for &b in bytes {
+        if !(b' '..=b'~').contains(&b) || b == b'"' || b == b'\\' || (b == b' ' && last_space) {
+            return false;
+        }
+        last_space = b == b' ';
+    }
+    true
 }
 
 /// Plan text as a RAPID string literal with its quotes: printable ASCII without `"` or `\`,

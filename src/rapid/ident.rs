@@ -2,9 +2,11 @@
 //! digits and `_`), at most 32 characters, not reserved, unique without regard to case
 //! (RAPID ignores case), and shortened deterministically with a hash of the full name.
 
+use std::hash::BuildHasher as _;
 use std::sync::OnceLock;
 
-use rustc_hash::{FxHashMap, FxHashSet};
+use hashbrown::HashTable;
+use rustc_hash::{FxBuildHasher, FxHashSet};
 
 /// RAPID's longest identifier.
 pub const MAX_IDENT: usize = 32;
@@ -84,13 +86,22 @@ pub fn clean(raw: &str) -> String {
 
 /// [`clean`] appended to `out`.
 fn clean_into(raw: &str, out: &mut String) {
-    // Most parts (skill names, numbers, arm names, state names) are already clean.
+    // Most parts (skill names, numbers, arm names, state names) are already clean: letters
+    // and digits with single inner `_`. One pass decides.
     let bytes = raw.as_bytes();
-    if bytes.first().is_some_and(u8::is_ascii_alphanumeric)
-        && bytes.last().is_some_and(u8::is_ascii_alphanumeric)
-        && !raw.contains("__")
-        && bytes.iter().all(|&b| b.is_ascii_alphanumeric() || b == b'_')
-    {
+    let mut last_us = true;
+    let mut clean = !bytes.is_empty();
+    for &b in bytes {
+        if b.is_ascii_alphanumeric() {
+            last_us = false;
+        } else if b == b'_' && !last_us {
+            last_us = true;
+        } else {
+            clean = false;
+            break;
+        }
+    }
+    if clean && !last_us {
         out.push_str(raw);
         return;
     }
@@ -112,29 +123,69 @@ fn clean_into(raw: &str, out: &mut String) {
     }
 }
 
-/// `stem` cut so that `stem + "_" + 8 hex digits` fits in 32 characters.
-fn with_hash(stem: &str, key: &str) -> String {
+/// `stem` cut so that `stem + "_" + 8 hex digits` fits in 32 characters, then `_` and
+/// the 8 hex digits of `hash`, written into `out` (cleared first).
+fn with_hash_into(stem: &str, hash: u32, out: &mut String) {
     let keep = MAX_IDENT - 9;
-    let cut: String = stem.chars().take(keep).collect();
-    let cut = cut.trim_end_matches('_');
-    format!("{cut}_{:08x}", fnv1a(key))
+    // Stems are ASCII (a prefix and cleaned parts), where characters are bytes.
+    let end = if stem.is_ascii() { stem.len().min(keep) } else { stem.char_indices().nth(keep).map_or(stem.len(), |(i, _)| i) };
+    out.clear();
+    out.push_str(stem.get(..end).unwrap_or(stem).trim_end_matches('_'));
+    out.push('_');
+    const HEX: &[u8; 16] = b"0123456789abcdef";
+    for k in (0..8).rev() {
+        out.push(char::from(HEX[((hash >> (4 * k)) & 0xf) as usize]));
+    }
+}
+
+/// FxHash of some bytes: the tables' keys are short strings the emitter builds itself, so a
+/// fast non-keyed hash is safe here (SipHash was a fifth of the emission time).
+fn fx(bytes: &[u8]) -> u64 {
+    FxBuildHasher.hash_one(bytes)
+}
+
+/// A name given out for a lookup key: both as byte ranges of the namer's text arenas.
+#[derive(Debug, Clone, Copy)]
+struct Given {
+    hash: u64,
+    key: (usize, usize),
+    name: (usize, usize),
+}
+
+/// A name taken (given out or reserved), hashed lowercased, as a byte range of `names`.
+#[derive(Debug, Clone, Copy)]
+struct Taken {
+    hash: u64,
+    name: (usize, usize),
 }
 
 /// Allocates identifiers for one module: the same (kind, key) always gets the same name,
-/// different keys never get names equal without regard to case. Each name costs two hash
-/// lookups on first use and one after (plus its length); only a new name allocates. The
-/// tables use FxHash: the keys are short strings that the emitter builds itself, so a
-/// fast non-keyed hash is safe here and SipHash was a fifth of the emission time.
+/// different keys never get names equal without regard to case.
+///
+/// Keys and names live back to back in two text arenas and the hash tables hold only byte
+/// ranges and hashes: a module of 10,000 skills has some 300,000 names, and one `String`
+/// per key, name and lowercased name made the allocator and scattered heap reads a large
+/// part of the emission. A new name costs two table probes and two inserts, a known key one
+/// probe; neither allocates once the arenas have grown.
 #[derive(Debug, Default, Clone)]
 pub struct Namer {
-    /// Lowercased names already given out.
-    taken: FxHashSet<String>,
-    /// prefix, U+001E, key -> index into `names`.
-    given: FxHashMap<Box<str>, usize>,
-    /// The names given out, in order.
-    names: Vec<String>,
-    /// Scratch buffer for the lookup key.
+    /// Every lookup key, back to back.
+    keys: String,
+    /// Every name given out or reserved, back to back.
+    names: String,
+    /// Lookup key -> name.
+    given: HashTable<Given>,
+    /// Lowercased name -> taken (the comparison ignores ASCII case).
+    taken: HashTable<Taken>,
+    /// Scratch buffers: the lookup key, the stem, a candidate and its lowercase form.
     scratch: String,
+    stem: String,
+    candidate: String,
+    lower: String,
+}
+
+fn range(text: &str, (a, b): (usize, usize)) -> &str {
+    text.get(a..b).unwrap_or("")
 }
 
 impl Namer {
@@ -146,14 +197,33 @@ impl Namer {
     /// Makes room for about `n` more names, so that a large module does not rehash its
     /// tables again and again while it grows.
     pub fn reserve_names(&mut self, n: usize) {
-        self.taken.reserve(n);
-        self.given.reserve(n);
-        self.names.reserve(n);
+        self.taken.reserve(n, |t| t.hash);
+        self.given.reserve(n, |g| g.hash);
+        self.names.reserve(n.saturating_mul(24));
+        self.keys.reserve(n.saturating_mul(32));
     }
 
     /// Marks a fixed name (one the emitter writes itself) as taken.
     pub fn reserve(&mut self, name: &str) {
-        self.taken.insert(name.to_ascii_lowercase());
+        let lower = name.to_ascii_lowercase();
+        let hash = fx(lower.as_bytes());
+        if !self.is_taken(hash, name) {
+            self.claim(hash, name);
+        }
+    }
+
+    fn is_taken(&self, hash: u64, name: &str) -> bool {
+        let names = &self.names;
+        self.taken.find(hash, |t| t.hash == hash && range(names, t.name).eq_ignore_ascii_case(name)).is_some()
+    }
+
+    /// Appends `name` to the arena and marks it taken; its range.
+    fn claim(&mut self, hash: u64, name: &str) -> (usize, usize) {
+        let start = self.names.len();
+        self.names.push_str(name);
+        let at = (start, self.names.len());
+        self.taken.insert_unique(hash, Taken { hash, name: at }, |t| t.hash);
+        at
     }
 
     /// The identifier for `parts` with kind prefix `prefix` (e.g. `p_`), allocating it on
@@ -176,22 +246,47 @@ impl Namer {
             }
             scratch.push_str(p);
         }
-        let index = match self.given.get(scratch.as_str()) {
-            Some(&i) => i,
+        let hash = fx(scratch.as_bytes());
+        let keys = &self.keys;
+        let found = self.given.find(hash, |g| g.hash == hash && range(keys, g.key) == scratch.as_str()).map(|g| g.name);
+        let at = match found {
+            Some(at) => at,
             None => {
-                let candidate = self.allocate(prefix, parts, scratch.get(key_start..).unwrap_or(""));
-                let i = self.names.len();
-                self.names.push(candidate);
-                self.given.insert(Box::from(scratch.as_str()), i);
-                i
+                let at = self.allocate(prefix, parts, scratch.get(key_start..).unwrap_or(""));
+                let start = self.keys.len();
+                self.keys.push_str(&scratch);
+                let key = (start, self.keys.len());
+                self.given.insert_unique(hash, Given { hash, key, name: at }, |g| g.hash);
+                at
             }
         };
         self.scratch = scratch;
-        self.names.get(index).map_or("", String::as_str)
+        range(&self.names, at)
     }
 
-    fn allocate(&mut self, prefix: &str, parts: &[&str], key: &str) -> String {
-        let mut stem = String::with_capacity(prefix.len() + parts.iter().map(|p| p.len() + 1).sum::<usize>());
+    /// A new identifier for a key the caller asks for only once: the name
+    /// [`Namer::name_ref`] would give it on first use, but the key is not recorded (asking
+    /// again gives another name). Saves the key table's probe, insert and storage for the
+    /// bulk of a large module's names, the threshold constants.
+    pub fn fresh_name_ref(&mut self, prefix: &str, parts: &[&str]) -> &str {
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.clear();
+        for (i, p) in parts.iter().enumerate() {
+            if i > 0 {
+                scratch.push('\u{1f}');
+            }
+            scratch.push_str(p);
+        }
+        let at = self.allocate(prefix, parts, &scratch);
+        self.scratch = scratch;
+        range(&self.names, at)
+    }
+
+    fn allocate(&mut self, prefix: &str, parts: &[&str], key: &str) -> (usize, usize) {
+        let mut stem = std::mem::take(&mut self.stem);
+        let mut candidate = std::mem::take(&mut self.candidate);
+        let mut lower = std::mem::take(&mut self.lower);
+        stem.clear();
         stem.push_str(prefix);
         let mut first = true;
         for p in parts {
@@ -212,23 +307,34 @@ impl Namer {
         }
         // The cleaned name is kept when it fits; a hash of the full key is added only when it
         // does not fit or is already taken (then the hash tells the two apart).
-        let mut candidate = if stem.len() <= MAX_IDENT { stem.clone() } else { with_hash(&stem, key) };
+        if stem.len() <= MAX_IDENT {
+            candidate.clear();
+            candidate.push_str(&stem);
+        } else {
+            with_hash_into(&stem, fnv1a(key), &mut candidate);
+        }
         // Bounded: each round changes the hash input; 64 rounds cannot all collide in practice,
         // and the last fallback is a counter no other name uses.
         let mut round = 0u32;
-        loop {
-            let lower = candidate.to_ascii_lowercase();
-            // `insert` is the "not taken" test and the claim in one lookup.
-            if (is_legal_lower(&candidate, &lower) && self.taken.insert(lower)) || round > 128 {
-                break;
+        let at = loop {
+            lower.clear();
+            lower.push_str(&candidate);
+            lower.make_ascii_lowercase();
+            let hash = fx(lower.as_bytes());
+            let legal = is_legal_lower(&candidate, &lower);
+            if (legal && !self.is_taken(hash, &candidate)) || round > 128 {
+                break self.claim(hash, &candidate);
             }
             round += 1;
-            candidate = if round < 64 {
-                with_hash(&stem, &format!("{key}#{round}"))
+            if round < 64 {
+                with_hash_into(&stem, fnv1a(&format!("{key}#{round}")), &mut candidate);
             } else {
-                format!("{}{}", prefix, self.taken.len() + round as usize)
-            };
-        }
-        candidate
+                candidate = format!("{}{}", prefix, self.taken.len() + round as usize);
+            }
+        };
+        self.stem = stem;
+        self.candidate = candidate;
+        self.lower = lower;
+        at
     }
 }

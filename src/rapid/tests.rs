@@ -155,7 +155,7 @@ fn source_map_lookup_finds_the_innermost_region() {
         module: "M".into(),
         start_line: s,
         end_line: e,
-        origin: Origin { state: state.map(String::from), ..Origin::default() },
+        origin: Origin { state: state.map(super::map::Text::from), ..Origin::default() },
     };
     let m = SourceMap { entries: vec![e(10, 40, None), e(12, 20, Some("descend"))] };
     assert_eq!(m.lookup("M", 15).and_then(|r| r.origin.state.as_deref()), Some("descend"));
@@ -193,7 +193,7 @@ fn offline_weights_invert_the_jacobian_transpose() {
 fn writer_regions_come_in_opening_order_with_their_last_lines() {
     use super::map::Origin;
     use super::writer::Writer;
-    let named = |s: &str| Origin { state: Some(s.to_string()), ..Origin::default() };
+    let named = |s: &str| Origin { state: Some(s.into()), ..Origin::default() };
     let mut w = Writer::new("M", 2);
     w.line("a");
     w.begin(named("outer"));
@@ -223,4 +223,31 @@ fn the_number_display_writes_what_num_returns() {
     }
     let t = format::Robtarget { pos: [1.5, -2.0, 3.0], orient: "[1,0,0,0]", conf: [0, -1, 0, 4], arm_angle: Some(-135.0) };
     assert_eq!(t.to_string(), "[[1.5,-2,3],[1,0,0,0],[0,-1,0,4],[-135,9E+09,9E+09,9E+09,9E+09,9E+09]]");
+}
+
+#[test]
+fn fresh_names_are_the_names_a_first_lookup_gives() {
+    let long = "b".repeat(100);
+    let mut a = Namer::new();
+    let mut b = Namer::new();
+    let keys: [&[&str]; 5] = [&["Insert", "1", "left", "t0c0", "x"], &["Insert", "1", "left", "t0c0", "x", "tol"], &[&long, "2"], &["back off"], &["back_off"]];
+    for parts in keys {
+        let fresh = a.fresh_name_ref("c_", parts).to_string();
+        assert_eq!(fresh, b.name("c_", parts));
+        assert!(is_legal(&fresh) && fresh.len() <= MAX_IDENT, "{fresh}");
+    }
+    // A fresh name is taken like any other: asking again gives a different one.
+    let again = a.fresh_name_ref("c_", &["back off"]).to_string();
+    assert_ne!(again.to_ascii_lowercase(), "c_back_off");
+    assert!(is_legal(&again));
+}
+
+#[test]
+fn digits_and_number_text_match_the_formatter() {
+    for n in [0u64, 7, 10, 99, 1234567890, u64::MAX] {
+        assert_eq!(format::Digits::new(n).as_str(), n.to_string());
+    }
+    for v in [0.0, -0.0, 12.0, -12.0, 999_999_999.0, -999_999_999.0, 0.5, -0.25, 1e12, f64::NAN] {
+        assert_eq!(format::NumText::new(v).as_str(), format::fixed(v, 6, true), "{v:e}");
+    }
 }

@@ -6,7 +6,7 @@
 
 use std::fmt::{self, Write as _};
 
-use super::map::{MapEntry, Origin};
+use super::map::{MapEntry, Origin, Text};
 
 /// Writes the lines of one module.
 #[derive(Debug)]
@@ -19,7 +19,7 @@ pub struct Writer {
     open: Vec<usize>,
     /// Regions in the order they were opened; an open one has its end line still to come.
     pub regions: Vec<MapEntry>,
-    module: String,
+    module: Text,
 }
 
 impl Writer {
@@ -38,7 +38,7 @@ impl Writer {
             lines: 0,
             open: Vec::new(),
             regions: Vec::new(),
-            module: module.to_string(),
+            module: Text::from(module),
         }
     }
 
@@ -88,6 +88,41 @@ impl Writer {
         let start = self.out.len();
         // Formatting into a String cannot fail.
         let _ = self.out.write_fmt(args);
+        self.end_line(start);
+    }
+
+    /// A line made of `parts` pushed one after another: the hot lines of a large module are
+    /// written this way, without the formatting machinery.
+    pub fn line_parts(&mut self, parts: &[&str]) {
+        self.pad();
+        let start = self.out.len();
+        for p in parts {
+            self.out.push_str(p);
+        }
+        self.end_line(start);
+    }
+
+    /// [`Writer::open`] of [`Writer::line_parts`].
+    pub fn open_parts(&mut self, parts: &[&str]) {
+        self.line_parts(parts);
+        self.level += 1;
+    }
+
+    /// [`Writer::mid`] of [`Writer::line_parts`].
+    pub fn mid_parts(&mut self, parts: &[&str]) {
+        self.level = self.level.saturating_sub(1);
+        self.line_parts(parts);
+        self.level += 1;
+    }
+
+    /// A comment line of `parts` (already sanitized).
+    pub fn comment_parts(&mut self, parts: &[&str]) {
+        self.pad();
+        let start = self.out.len();
+        self.out.push_str("! ");
+        for p in parts {
+            self.out.push_str(p);
+        }
         self.end_line(start);
     }
 
@@ -156,12 +191,21 @@ impl Writer {
 
     /// A comment line; `text` must already be sanitized.
     pub fn comment(&mut self, text: &str) {
-        self.line_fmt(format_args!("! {text}"));
+        self.pad();
+        let start = self.out.len();
+        self.out.push_str("! ");
+        self.out.push_str(text);
+        self.end_line(start);
     }
 
     /// [`Writer::comment`] with formatted text (already sanitized).
     pub fn comment_fmt(&mut self, args: fmt::Arguments) {
-        self.line_fmt(format_args!("! {args}"));
+        self.pad();
+        let start = self.out.len();
+        self.out.push_str("! ");
+        // Formatting into a String cannot fail.
+        let _ = self.out.write_fmt(args);
+        self.end_line(start);
     }
 
     /// Appends the lines of `other` (written at the same indentation) with no source-map
