@@ -155,7 +155,7 @@ fn source_map_lookup_finds_the_innermost_region() {
         module: "M".into(),
         start_line: s,
         end_line: e,
-        origin: Origin { state: state.map(String::from), ..Origin::default() },
+        origin: Origin { state: state.map(super::map::Text::from), ..Origin::default() },
     };
     let m = SourceMap { entries: vec![e(10, 40, None), e(12, 20, Some("descend"))] };
     assert_eq!(m.lookup("M", 15).and_then(|r| r.origin.state.as_deref()), Some("descend"));
@@ -187,6 +187,69 @@ fn offline_weights_invert_the_jacobian_transpose() {
     }
     assert!(weights_from_jacobian(&[vec![1.0], vec![], vec![], vec![], vec![], vec![]]).is_none());
     assert!(weights_from_jacobian(&std::array::from_fn(|_| vec![f64::NAN])).is_none());
+}
+
+#[test]
+fn writer_regions_come_in_opening_order_with_their_last_lines() {
+    use super::map::Origin;
+    use super::writer::Writer;
+    let named = |s: &str| Origin { state: Some(s.into()), ..Origin::default() };
+    let mut w = Writer::new("M", 2);
+    w.line("a");
+    w.begin(named("outer"));
+    w.open("PROC p()");
+    w.begin(named("inner"));
+    w.line("x := 1;");
+    w.line("y := 2;");
+    w.end();
+    w.begin(named("second"));
+    w.line("z := 3;");
+    w.end();
+    w.close("ENDPROC");
+    w.end();
+    w.begin(named("unclosed"));
+    w.line("b");
+    let (text, regions) = w.finish();
+    assert_eq!(text, "a\nPROC p()\n  x := 1;\n  y := 2;\n  z := 3;\nENDPROC\nb\n");
+    let got: Vec<(usize, usize, Option<&str>)> = regions.iter().map(|r| (r.start_line, r.end_line, r.origin.state.as_deref())).collect();
+    assert_eq!(got, [(2, 6, Some("outer")), (3, 4, Some("inner")), (5, 5, Some("second")), (7, 7, Some("unclosed"))]);
+    assert!(regions.iter().all(|r| r.module == "M"));
+}
+
+#[test]
+fn the_number_display_writes_what_num_returns() {
+    for v in [0.0, -0.0, 1.0, -3.0, 0.8, 1.0 / 3.0, -12.3456789, 1e-300, 2.5e-7, 999_999_999.5, 1e12, -1e15] {
+        assert_eq!(format!("{}", format::Num(v)), format::fixed(v, 6, true), "{v:e}");
+    }
+    let t = format::Robtarget { pos: [1.5, -2.0, 3.0], orient: "[1,0,0,0]", conf: [0, -1, 0, 4], arm_angle: Some(-135.0) };
+    assert_eq!(t.to_string(), "[[1.5,-2,3],[1,0,0,0],[0,-1,0,4],[-135,9E+09,9E+09,9E+09,9E+09,9E+09]]");
+}
+
+#[test]
+fn fresh_names_are_the_names_a_first_lookup_gives() {
+    let long = "b".repeat(100);
+    let mut a = Namer::new();
+    let mut b = Namer::new();
+    let keys: [&[&str]; 5] = [&["Insert", "1", "left", "t0c0", "x"], &["Insert", "1", "left", "t0c0", "x", "tol"], &[&long, "2"], &["back off"], &["back_off"]];
+    for parts in keys {
+        let fresh = a.fresh_name_ref("c_", parts).to_string();
+        assert_eq!(fresh, b.name("c_", parts));
+        assert!(is_legal(&fresh) && fresh.len() <= MAX_IDENT, "{fresh}");
+    }
+    // A fresh name is taken like any other: asking again gives a different one.
+    let again = a.fresh_name_ref("c_", &["back off"]).to_string();
+    assert_ne!(again.to_ascii_lowercase(), "c_back_off");
+    assert!(is_legal(&again));
+}
+
+#[test]
+fn digits_and_number_text_match_the_formatter() {
+    for n in [0u64, 7, 10, 99, 1234567890, u64::MAX] {
+        assert_eq!(format::Digits::new(n).as_str(), n.to_string());
+    }
+    for v in [0.0, -0.0, 12.0, -12.0, 999_999_999.0, -999_999_999.0, 0.5, -0.25, 1e12, f64::NAN] {
+        assert_eq!(format::NumText::new(v).as_str(), format::fixed(v, 6, true), "{v:e}");
+    }
 }
 
 #[test]
