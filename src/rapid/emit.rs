@@ -14,7 +14,7 @@ use super::background;
 use super::error::RapidError;
 use super::force_control;
 use super::format::{self, comment_text, num, string_literal, Digits, NumText};
-use super::ident::{is_legal, Namer};
+use super::ident::{is_legal, Namer, PartsPrefix};
 use super::map::{Origin, SourceMap, Text};
 use super::model::{ArmProgram, Coordination, RapidProgram, SkillInstance, State, Step, Transition};
 use super::writer::Writer;
@@ -139,6 +139,8 @@ struct InstCtx<'a> {
     label: String,
     /// Key parts for derived names.
     key: Rc<[String; 3]>,
+    /// The key parts cleaned and hashed once for the instance's threshold constants.
+    pre: PartsPrefix,
     wobj: String,
     frame_const: String,
     speed: String,
@@ -746,7 +748,9 @@ impl<'a> Emitter<'a> {
         let (wobj, frame_const) = self.wobj_for(inst);
         let speed = self.speed_for(inst.speed);
         let label = format!("{} #{}", inst.skill, inst.number);
-        let ctx = InstCtx { arm, names, inst, label: label.clone(), key: self.inst_key(arm, inst), wobj, frame_const, speed, coordinated, arm_number };
+        let key = self.inst_key(arm, inst);
+        let pre = PartsPrefix::new(&[&key[0], &key[1], &key[2]]);
+        let ctx = InstCtx { arm, names, inst, label: label.clone(), key, pre, wobj, frame_const, speed, coordinated, arm_number };
         self.decls.comment_fmt(format_args!("skill {} on arm {}", comment_text(&label), comment_text(&arm.name)));
 
         let retries: Vec<(usize, &Transition)> =
@@ -988,13 +992,15 @@ impl<'a> Emitter<'a> {
     /// module's names are these).
     #[allow(clippy::too_many_arguments)]
     fn comparison(&mut self, ctx: &InstCtx, ti: usize, ci: usize, op: Op, th: &super::model::Threshold, once: bool, out: &mut String) {
-        use std::fmt::Write as _;
         let d = th.dim;
         self.tag_buf.clear();
-        let _ = write!(self.tag_buf, "t{ti}c{ci}");
+        self.tag_buf.push('t');
+        self.tag_buf.push_str(Digits::new(ti as u64).as_str());
+        self.tag_buf.push('c');
+        self.tag_buf.push_str(Digits::new(ci as u64).as_str());
         let tag = self.tag_buf.as_str();
         let [k0, k1, k2] = &*ctx.key;
-        let name = if once { self.namer.fresh_name_ref("c_", &[k0, k1, k2, tag, d.name()]) } else { self.namer.name_ref("c_", &[k0, k1, k2, tag, d.name()]) };
+        let name = if once { self.namer.fresh_name_with("c_", &ctx.pre, &[tag, d.name()]) } else { self.namer.name_ref("c_", &[k0, k1, k2, tag, d.name()]) };
         // Orientation angles compare on their difference wrapped to half a turn, as the
         // interpreter does: 179 and -179 degrees are 2 degrees apart, not 358.
         let angle = is_angle_dim(d);
@@ -1005,15 +1011,19 @@ impl<'a> Emitter<'a> {
             let abs = matches!(op, Op::Eq | Op::Ne);
             out.push_str(if abs { "Abs(f_skc_angdiff(" } else { "f_skc_angdiff(" });
             Self::current(self.opts.target, ctx, d, out);
-            let _ = write!(out, ", {name})");
+            out.push_str(", ");
+            out.push_str(name);
+            out.push(')');
             if abs {
                 let parts: [&str; 6] = [k0, k1, k2, tag, d.name(), "tol"];
-                let tol = if once { self.namer.fresh_name_ref("c_", &parts) } else { self.namer.name_ref("c_", &parts) };
+                let tol = if once { self.namer.fresh_name_with("c_", &ctx.pre, &[tag, d.name(), "tol"]) } else { self.namer.name_ref("c_", &parts) };
                 self.decls.line_parts(&["CONST num ", tol, " := ", NumText::new(th.tolerance).as_str(), ";"]);
-                let cmp = if op == Op::Eq { "<=" } else { ">" };
-                let _ = write!(out, ") {cmp} {tol}");
+                out.push_str(if op == Op::Eq { ") <= " } else { ") > " });
+                out.push_str(tol);
             } else {
-                let _ = write!(out, " {} 0", op.symbol());
+                out.push(' ');
+                out.push_str(op.symbol());
+                out.push_str(" 0");
             }
             return;
         }
@@ -1024,20 +1034,22 @@ impl<'a> Emitter<'a> {
                 out.push_str(" - ");
                 out.push_str(name);
                 let parts: [&str; 6] = [k0, k1, k2, tag, d.name(), "tol"];
-                let tol = if once { self.namer.fresh_name_ref("c_", &parts) } else { self.namer.name_ref("c_", &parts) };
+                let tol = if once { self.namer.fresh_name_with("c_", &ctx.pre, &[tag, d.name(), "tol"]) } else { self.namer.name_ref("c_", &parts) };
                 self.decls.line_parts(&["CONST num ", tol, " := ", NumText::new(th.tolerance).as_str(), ";"]);
-                let cmp = if op == Op::Eq { "<=" } else { ">" };
-                let _ = write!(out, ") {cmp} {tol}");
+                out.push_str(if op == Op::Eq { ") <= " } else { ") > " });
+                out.push_str(tol);
             }
             op => {
                 Self::current(self.opts.target, ctx, d, out);
-                let _ = write!(out, " {} {name}", op.symbol());
+                out.push(' ');
+                out.push_str(op.symbol());
+                out.push(' ');
+                out.push_str(name);
             }
         }
     }
 
     fn current(target: Target, ctx: &InstCtx, d: Dim, out: &mut String) {
-        use std::fmt::Write as _;
         let i = d.index();
         match i {
             0 => out.push_str("p_cur.trans.x"),
@@ -1048,7 +1060,10 @@ impl<'a> Emitter<'a> {
             5 => out.push_str("EulerZYX(\\Z, p_cur.rot)"),
             _ => match target {
                 Target::Robotware => {
-                    let _ = write!(out, "{}{{{}}}", ctx.names.force, i - 5);
+                    out.push_str(&ctx.names.force);
+                    out.push('{');
+                    out.push_str(Digits::new((i - 5) as u64).as_str());
+                    out.push('}');
                 }
                 Target::ForceControl => out.push_str(force_control::FIELDS.get(i - 6).copied().unwrap_or("0")),
             },
@@ -1081,9 +1096,9 @@ impl<'a> Emitter<'a> {
         }
         let band = force_band(ctx.inst, exits);
         let force_modes = state.control.as_ref().is_some_and(|c| c.modes[6..].iter().any(|m| *m == ControlMode::Force));
-        let tool = ctx.names.tool.clone();
-        let wobj = ctx.wobj.clone();
-        let speed = ctx.speed.clone();
+        let tool = ctx.names.tool.as_str();
+        let wobj = ctx.wobj.as_str();
+        let speed = ctx.speed.as_str();
         if ctx.coordinated && self.opts.target == Target::ForceControl && (band.is_some() || force_modes) {
             // The Force Control manual: FC cannot be activated in MultiMove coordinated mode.
             self.unsupported(ctx, state, format!("{} under force control inside coordinated motion", cmd.name()));
@@ -1093,7 +1108,7 @@ impl<'a> Emitter<'a> {
             // Every arm of the segment publishes the ID of the move it is about to make, so
             // that an arm that has finished can match the others' remaining moves.
             w.line("n_move_id := n_move_id + 1;");
-            w.line_fmt(format_args!("n_skc_moves{{{}}} := n_move_id;", ctx.arm_number));
+            w.line_parts(&["n_skc_moves{", Digits::new(ctx.arm_number as u64).as_str(), "} := n_move_id;"]);
             " \\ID:=n_move_id"
         } else {
             ""
@@ -1116,7 +1131,7 @@ impl<'a> Emitter<'a> {
                 if band.is_some() {
                     self.unsupported(ctx, state, "a home motion that ends on a force condition".into());
                 }
-                w.line_fmt(format_args!("MoveL {}{id}, {speed}, fine, {tool} \\WObj:=wobj0;", ctx.names.home));
+                w.line_parts(&["MoveL ", &ctx.names.home, id, ", ", speed, ", fine, ", tool, " \\WObj:=wobj0;"]);
             }
             Command::LinearMotion | Command::OffsetMotion | Command::ToolOffsetMotion | Command::CollisionOffsetMotion | Command::ForceMotion => {
                 let Some(ctl) = &state.control else {
@@ -1174,8 +1189,8 @@ impl<'a> Emitter<'a> {
                         self.unsupported(ctx, state, format!("{} with a rotation", cmd.name()));
                         return;
                     }
-                    w.line_fmt(format_args!("p_cur := CRobT(\\Tool:={tool} \\WObj:={wobj});"));
-                    format!("Offs(p_cur, {}, {}, {})", num(d[0]), num(d[1]), num(d[2]))
+                    w.line_parts(&["p_cur := CRobT(\\Tool:=", tool, " \\WObj:=", wobj, ");"]);
+                    offs(&d)
                 } else {
                     match cmd {
                     Command::LinearMotion | Command::ForceMotion => {
@@ -1186,7 +1201,13 @@ impl<'a> Emitter<'a> {
                             .entry([rx.to_bits(), ry.to_bits(), rz.to_bits()])
                             .or_insert_with(|| format::orient(format::quaternion(&format::euler_zyx(rx, ry, rz))));
                         let target = format::Robtarget { pos: [sv.value[0], sv.value[1], sv.value[2]], orient, conf: ctx.arm.conf, arm_angle: ctx.arm.arm_angle };
-                        self.decls.line_fmt(format_args!("CONST robtarget {p} := {target};"));
+                        self.decls.line_with(|out| {
+                            out.push_str("CONST robtarget ");
+                            out.push_str(&p);
+                            out.push_str(" := ");
+                            target.push_to(out);
+                            out.push(';');
+                        });
                         p
                     }
                     Command::OffsetMotion | Command::CollisionOffsetMotion => {
@@ -1194,8 +1215,8 @@ impl<'a> Emitter<'a> {
                         if d[3..].iter().any(|v| v.abs() > 1e-9) {
                             self.unsupported(ctx, state, format!("{} with a rotation (Offs only translates)", cmd.name()));
                         }
-                        w.line_fmt(format_args!("p_cur := CRobT(\\Tool:={tool} \\WObj:={wobj});"));
-                        format!("Offs(p_cur, {}, {}, {})", num(d[0]), num(d[1]), num(d[2]))
+                        w.line_parts(&["p_cur := CRobT(\\Tool:=", tool, " \\WObj:=", wobj, ");"]);
+                        offs(&d)
                     }
                     _ => {
                         // Tool frame: rotate the task-frame offset into the tool orientation of
@@ -1210,7 +1231,7 @@ impl<'a> Emitter<'a> {
                             }
                         }
                         rel.push(')');
-                        w.line_fmt(format_args!("p_cur := CRobT(\\Tool:={tool} \\WObj:={wobj});"));
+                        w.line_parts(&["p_cur := CRobT(\\Tool:=", tool, " \\WObj:=", wobj, ");"]);
                         rel
                     }
                     }
@@ -1220,18 +1241,25 @@ impl<'a> Emitter<'a> {
                         let n = ctx.names;
                         let lo_c = self.cname(&ctx.key, &[&state.name, "lo"]);
                         let hi_c = self.cname(&ctx.key, &[&state.name, "hi"]);
-                        self.decls.line_fmt(format_args!("CONST num {lo_c}{{6}} := [{}];", band_list(&lo)));
-                        self.decls.line_fmt(format_args!("CONST num {hi_c}{{6}} := [{}];", band_list(&hi)));
-                        w.line_fmt(format_args!("{} := {lo_c};", n.lo));
-                        w.line_fmt(format_args!("{} := {hi_c};", n.hi));
-                        w.line_fmt(format_args!("{} := {};", n.frame, ctx.frame_const));
-                        w.line_fmt(format_args!("{} := FALSE;", n.flag));
-                        w.line_fmt(format_args!("{} := TRUE;", n.armed));
+                        for (c, v) in [(&lo_c, &lo), (&hi_c, &hi)] {
+                            self.decls.line_with(|out| {
+                                out.push_str("CONST num ");
+                                out.push_str(c);
+                                out.push_str("{6} := [");
+                                push_band_list(out, v);
+                                out.push_str("];");
+                            });
+                        }
+                        w.line_parts(&[&n.lo, " := ", &lo_c, ";"]);
+                        w.line_parts(&[&n.hi, " := ", &hi_c, ";"]);
+                        w.line_parts(&[&n.frame, " := ", &ctx.frame_const, ";"]);
+                        w.line_parts(&[&n.flag, " := FALSE;"]);
+                        w.line_parts(&[&n.armed, " := TRUE;"]);
                         self.searched = true;
-                        w.line_fmt(format_args!("SearchL \\Stop, {}, p_hit, {to}{id}, {speed}, {tool} \\WObj:={wobj};", n.flag));
-                        w.line_fmt(format_args!("{} := FALSE;", n.armed));
+                        w.line_parts(&["SearchL \\Stop, ", &n.flag, ", p_hit, ", &to, id, ", ", speed, ", ", tool, " \\WObj:=", wobj, ";"]);
+                        w.line_parts(&[&n.armed, " := FALSE;"]);
                     }
-                    _ => w.line_fmt(format_args!("MoveL {to}{id}, {speed}, fine, {tool} \\WObj:={wobj};")),
+                    _ => w.line_parts(&["MoveL ", &to, id, ", ", speed, ", fine, ", tool, " \\WObj:=", wobj, ";"]),
                 }
             }
         }
@@ -1291,8 +1319,31 @@ pub fn force_band(_inst: &SkillInstance, exits: &[(usize, &Transition)]) -> Opti
     any.then_some((lo, hi))
 }
 
-fn band_list(v: &[f64; 6]) -> String {
-    v.iter().map(|x| if x.is_finite() { num(*x) } else if *x > 0.0 { "9E+09".into() } else { "-9E+09".into() }).collect::<Vec<_>>().join(",")
+/// The six band limits joined by `,` (an open side as `9E+09` or `-9E+09`).
+fn push_band_list(out: &mut String, v: &[f64; 6]) {
+    for (k, x) in v.iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        if x.is_finite() {
+            out.push_str(NumText::new(*x).as_str());
+        } else {
+            out.push_str(if *x > 0.0 { "9E+09" } else { "-9E+09" });
+        }
+    }
+}
+
+/// `Offs(p_cur, dx, dy, dz)` of a translation.
+fn offs(d: &[f64; 6]) -> String {
+    let mut s = String::with_capacity(48);
+    s.push_str("Offs(p_cur, ");
+    s.push_str(NumText::new(d[0]).as_str());
+    s.push_str(", ");
+    s.push_str(NumText::new(d[1]).as_str());
+    s.push_str(", ");
+    s.push_str(NumText::new(d[2]).as_str());
+    s.push(')');
+    s
 }
 
 /// Setpoint minus the other side on position-controlled pose dims, zero elsewhere.

@@ -280,16 +280,43 @@ pub struct Robtarget<'a> {
     pub arm_angle: Option<f64>,
 }
 
+impl Robtarget<'_> {
+    /// Appends the literal to `out` piece by piece (no formatting machinery: a large module
+    /// has one per linear motion).
+    pub fn push_to(&self, out: &mut String) {
+        let [x, y, z] = self.pos;
+        out.push_str("[[");
+        out.push_str(NumText::new(x).as_str());
+        out.push(',');
+        out.push_str(NumText::new(y).as_str());
+        out.push(',');
+        out.push_str(NumText::new(z).as_str());
+        out.push_str("],");
+        out.push_str(self.orient);
+        out.push_str(",[");
+        for (k, c) in self.conf.iter().enumerate() {
+            if k > 0 {
+                out.push(',');
+            }
+            if *c < 0 {
+                out.push('-');
+            }
+            out.push_str(Digits::new(u64::from(c.unsigned_abs())).as_str());
+        }
+        out.push_str("],[");
+        match self.arm_angle {
+            Some(a) => out.push_str(NumText::new(a).as_str()),
+            None => out.push_str(UNUSED_AXIS),
+        }
+        out.push_str(",9E+09,9E+09,9E+09,9E+09,9E+09]]");
+    }
+}
+
 impl fmt::Display for Robtarget<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let [x, y, z] = self.pos;
-        let [c1, c4, c6, cx] = self.conf;
-        write!(f, "[[{},{},{}],{},[{c1},{c4},{c6},{cx}],[", Num(x), Num(y), Num(z), self.orient)?;
-        match self.arm_angle {
-            Some(a) => write!(f, "{}", Num(a))?,
-            None => f.write_str(UNUSED_AXIS)?,
-        }
-        f.write_str(",9E+09,9E+09,9E+09,9E+09,9E+09]]")
+        let mut s = String::with_capacity(160);
+        self.push_to(&mut s);
+        f.write_str(&s)
     }
 }
 

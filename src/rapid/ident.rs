@@ -8,6 +8,8 @@ use std::sync::OnceLock;
 use hashbrown::HashTable;
 use rustc_hash::{FxBuildHasher, FxHashSet};
 
+use super::format::Digits;
+
 /// RAPID's longest identifier.
 pub const MAX_IDENT: usize = 32;
 
@@ -68,12 +70,57 @@ fn is_legal_lower(s: &str, lower: &str) -> bool {
 /// 32-bit FNV-1a: a fixed, dependency-free hash so that shortened names are the same on
 /// every machine and in every release.
 pub fn fnv1a(s: &str) -> u32 {
-    let mut h: u32 = 0x811c_9dc5;
-    for b in s.bytes() {
+    fnv1a_from(FNV_START, s.as_bytes())
+}
+
+const FNV_START: u32 = 0x811c_9dc5;
+
+/// FNV-1a continued from state `h` over `bytes` (FNV-1a of a concatenation is the second
+/// part hashed from the state the first part left).
+fn fnv1a_from(mut h: u32, bytes: &[u8]) -> u32 {
+    for &b in bytes {
         h ^= u32::from(b);
         h = h.wrapping_mul(0x0100_0193);
     }
     h
+}
+
+/// The leading parts of a family of names, cleaned and hashed once: see
+/// [`Namer::fresh_name_with`].
+#[derive(Debug, Clone)]
+pub struct PartsPrefix {
+    /// The non-empty cleaned parts joined by `_`.
+    stem: String,
+    /// How many parts (empty ones included: they still count in the key).
+    parts: usize,
+    /// FNV-1a state after the parts joined by U+001F.
+    fnv: u32,
+}
+
+impl PartsPrefix {
+    const EMPTY: PartsPrefix = PartsPrefix { stem: String::new(), parts: 0, fnv: FNV_START };
+
+    /// The prefix of `parts`.
+    pub fn new(parts: &[&str]) -> Self {
+        let mut stem = String::new();
+        let mut fnv = FNV_START;
+        for (i, p) in parts.iter().enumerate() {
+            if i > 0 {
+                fnv = fnv1a_from(fnv, "\u{1f}".as_bytes());
+            }
+            fnv = fnv1a_from(fnv, p.as_bytes());
+            let mark = stem.len();
+            if !stem.is_empty() {
+                stem.push('_');
+            }
+            let body = stem.len();
+            clean_into(p, &mut stem);
+            if stem.len() == body {
+                stem.truncate(mark);
+            }
+        }
+        PartsPrefix { stem, parts: parts.len(), fnv }
+    }
 }
 
 /// Maps every character that may not appear in an identifier to `_`, collapses runs of
@@ -239,7 +286,6 @@ impl Namer {
         scratch.clear();
         scratch.push_str(prefix);
         scratch.push('\u{1e}');
-        let key_start = scratch.len();
         for (i, p) in parts.iter().enumerate() {
             if i > 0 {
                 scratch.push('\u{1f}');
@@ -252,7 +298,7 @@ impl Namer {
         let at = match found {
             Some(at) => at,
             None => {
-                let at = self.allocate(prefix, parts, scratch.get(key_start..).unwrap_or(""));
+                let at = self.allocate(prefix, &PartsPrefix::EMPTY, parts);
                 let start = self.keys.len();
                 self.keys.push_str(&scratch);
                 let key = (start, self.keys.len());
@@ -269,26 +315,26 @@ impl Namer {
     /// again gives another name). Saves the key table's probe, insert and storage for the
     /// bulk of a large module's names, the threshold constants.
     pub fn fresh_name_ref(&mut self, prefix: &str, parts: &[&str]) -> &str {
-        let mut scratch = std::mem::take(&mut self.scratch);
-        scratch.clear();
-        for (i, p) in parts.iter().enumerate() {
-            if i > 0 {
-                scratch.push('\u{1f}');
-            }
-            scratch.push_str(p);
-        }
-        let at = self.allocate(prefix, parts, &scratch);
-        self.scratch = scratch;
+        let at = self.allocate(prefix, &PartsPrefix::EMPTY, parts);
         range(&self.names, at)
     }
 
-    fn allocate(&mut self, prefix: &str, parts: &[&str], key: &str) -> (usize, usize) {
+    /// [`Namer::fresh_name_ref`] of `pre`'s parts followed by `rest`, with `pre` cleaned and
+    /// hashed once for all the names that share it (every constant of a skill instance
+    /// starts with the instance's skill, number and arm).
+    pub fn fresh_name_with(&mut self, prefix: &str, pre: &PartsPrefix, rest: &[&str]) -> &str {
+        let at = self.allocate(prefix, pre, rest);
+        range(&self.names, at)
+    }
+
+    fn allocate(&mut self, prefix: &str, pre: &PartsPrefix, parts: &[&str]) -> (usize, usize) {
         let mut stem = std::mem::take(&mut self.stem);
         let mut candidate = std::mem::take(&mut self.candidate);
         let mut lower = std::mem::take(&mut self.lower);
         stem.clear();
         stem.push_str(prefix);
-        let mut first = true;
+        stem.push_str(&pre.stem);
+        let mut first = pre.stem.is_empty();
         for p in parts {
             let mark = stem.len();
             if !first {
@@ -305,13 +351,25 @@ impl Namer {
         while stem.ends_with('_') {
             stem.pop();
         }
+        // FNV-1a of the key (`pre`'s parts and `parts` joined by U+001F), continued from
+        // `pre`'s state; needed only for a shortened or taken name.
+        let key_hash = || {
+            let mut h = pre.fnv;
+            for (i, p) in parts.iter().enumerate() {
+                if i > 0 || pre.parts > 0 {
+                    h = fnv1a_from(h, "\u{1f}".as_bytes());
+                }
+                h = fnv1a_from(h, p.as_bytes());
+            }
+            h
+        };
         // The cleaned name is kept when it fits; a hash of the full key is added only when it
         // does not fit or is already taken (then the hash tells the two apart).
         if stem.len() <= MAX_IDENT {
             candidate.clear();
             candidate.push_str(&stem);
         } else {
-            with_hash_into(&stem, fnv1a(key), &mut candidate);
+            with_hash_into(&stem, key_hash(), &mut candidate);
         }
         // Bounded: each round changes the hash input; 64 rounds cannot all collide in practice,
         // and the last fallback is a counter no other name uses.
@@ -327,7 +385,9 @@ impl Namer {
             }
             round += 1;
             if round < 64 {
-                with_hash_into(&stem, fnv1a(&format!("{key}#{round}")), &mut candidate);
+                // The hash of the key with `#` and the round number appended.
+                let h = fnv1a_from(fnv1a_from(key_hash(), b"#"), Digits::new(u64::from(round)).as_str().as_bytes());
+                with_hash_into(&stem, h, &mut candidate);
             } else {
                 candidate = format!("{}{}", prefix, self.taken.len() + round as usize);
             }

@@ -93,13 +93,27 @@ impl Writer {
 
     /// A line made of `parts` pushed one after another: the hot lines of a large module are
     /// written this way, without the formatting machinery.
+    ///
+    /// The parts are emitter-made text, identifiers and plan text that went through
+    /// [`super::format::comment_text`] or [`super::format::string_literal`], none of which
+    /// can hold a line break, so the line is not searched for one (that search was a tenth
+    /// of the emission time when every line had it).
     pub fn line_parts(&mut self, parts: &[&str]) {
         self.pad();
         let start = self.out.len();
         for p in parts {
             self.out.push_str(p);
         }
-        self.end_line(start);
+        self.end_clean_line(start);
+    }
+
+    /// A line written by `build` straight into the module buffer, under the contract of
+    /// [`Writer::line_parts`] (no plan text that was not made safe).
+    pub fn line_with(&mut self, build: impl FnOnce(&mut String)) {
+        self.pad();
+        let start = self.out.len();
+        build(&mut self.out);
+        self.end_clean_line(start);
     }
 
     /// [`Writer::open`] of [`Writer::line_parts`].
@@ -115,7 +129,8 @@ impl Writer {
         self.level += 1;
     }
 
-    /// A comment line of `parts` (already sanitized).
+    /// A comment line of `parts` (already sanitized), under the contract of
+    /// [`Writer::line_parts`].
     pub fn comment_parts(&mut self, parts: &[&str]) {
         self.pad();
         let start = self.out.len();
@@ -123,7 +138,7 @@ impl Writer {
         for p in parts {
             self.out.push_str(p);
         }
-        self.end_line(start);
+        self.end_clean_line(start);
     }
 
     fn pad(&mut self) {
@@ -147,6 +162,17 @@ impl Writer {
                 self.out.push_str(&clean);
             }
         }
+        self.out.push('\n');
+        self.lines += 1;
+    }
+
+    /// Ends a line begun at byte `start` whose text cannot hold a line break (see
+    /// [`Writer::line_parts`]); debug builds, which run the tests, check that it does not.
+    fn end_clean_line(&mut self, start: usize) {
+        debug_assert!(
+            self.out.get(start..).is_some_and(|t| !t.contains(['\n', '\r'])),
+            "a line break in emitter-made text"
+        );
         self.out.push('\n');
         self.lines += 1;
     }
