@@ -61,7 +61,14 @@ impl NumText {
             }
             // A shortest form with at most 6 decimals has at most 17 characters below 1e9;
             // one that does not fit has more decimals and takes the slow path.
-            if write!(buf, "{v}").is_ok() && buf.as_str().split_once('.').is_some_and(|(_, frac)| frac.len() <= 6) {
+            // Ryu gives the same shortest digits as `Display`; where it would use exponent
+            // notation (which `Display` never does) the slow path decides.
+            let mut ryu = ryu::Buffer::new();
+            let short = ryu.format_finite(v);
+            if !short.contains(['e', 'E'])
+                && short.split_once('.').is_some_and(|(_, frac)| frac.len() <= 6)
+                && buf.write_str(short).is_ok()
+            {
                 return NumText(NumRepr::Stack(buf));
             }
         }

@@ -59,6 +59,14 @@ pub fn is_legal(s: &str) -> bool {
     is_legal_lower(s, &s.to_ascii_lowercase())
 }
 
+/// The shape of a legal identifier (letter first, letters, digits and `_`, at most 32
+/// characters), without the reserved-word test.
+fn is_legal_shape(s: &str) -> bool {
+    s.as_bytes().first().is_some_and(|c| c.is_ascii_alphabetic())
+        && s.len() <= MAX_IDENT
+        && s.bytes().all(|c| c.is_ascii_alphanumeric() || c == b'_')
+}
+
 /// [`is_legal`] given the lowercased name too.
 fn is_legal_lower(s: &str, lower: &str) -> bool {
     s.as_bytes().first().is_some_and(|c| c.is_ascii_alphabetic())
@@ -191,6 +199,26 @@ fn fx(bytes: &[u8]) -> u64 {
     FxBuildHasher.hash_one(bytes)
 }
 
+/// A hash of `name` that ignores ASCII case, without a lowercased copy: every byte with
+/// bit 0x20 set, eight at a time. Names equal without regard to case hash equal; the few
+/// other pairs it merges (such as `_` and DEL) are told apart by the comparison.
+fn fold_hash(name: &str) -> u64 {
+    use std::hash::Hasher as _;
+    let mut h = rustc_hash::FxHasher::default();
+    let bytes = name.as_bytes();
+    let mut chunks = bytes.chunks_exact(8);
+    for c in &mut chunks {
+        let mut w = [0u8; 8];
+        w.copy_from_slice(c);
+        h.write_u64(u64::from_le_bytes(w) | 0x2020_2020_2020_2020);
+    }
+    for &b in chunks.remainder() {
+        h.write_u8(b | 0x20);
+    }
+    h.write_usize(bytes.len());
+    h.finish()
+}
+
 /// A name given out for a lookup key: both as byte ranges of the namer's text arenas.
 #[derive(Debug, Clone, Copy)]
 struct Given {
@@ -199,7 +227,8 @@ struct Given {
     name: (usize, usize),
 }
 
-/// A name taken (given out or reserved), hashed lowercased, as a byte range of `names`.
+/// A name taken (given out or reserved), hashed without regard to case (`fold_hash`), as
+/// a byte range of `names`.
 #[derive(Debug, Clone, Copy)]
 struct Taken {
     hash: u64,
@@ -252,8 +281,7 @@ impl Namer {
 
     /// Marks a fixed name (one the emitter writes itself) as taken.
     pub fn reserve(&mut self, name: &str) {
-        let lower = name.to_ascii_lowercase();
-        let hash = fx(lower.as_bytes());
+        let hash = fold_hash(name);
         if !self.is_taken(hash, name) {
             self.claim(hash, name);
         }
@@ -375,11 +403,16 @@ impl Namer {
         // and the last fallback is a counter no other name uses.
         let mut round = 0u32;
         let at = loop {
-            lower.clear();
-            lower.push_str(&candidate);
-            lower.make_ascii_lowercase();
-            let hash = fx(lower.as_bytes());
-            let legal = is_legal_lower(&candidate, &lower);
+            let hash = fold_hash(&candidate);
+            // The lowercased copy is needed only where a reserved word could match.
+            let legal = if candidate.len() > reserved_max_len() {
+                is_legal_shape(&candidate)
+            } else {
+                lower.clear();
+                lower.push_str(&candidate);
+                lower.make_ascii_lowercase();
+                is_legal_lower(&candidate, &lower)
+            };
             if (legal && !self.is_taken(hash, &candidate)) || round > 128 {
                 break self.claim(hash, &candidate);
             }
