@@ -1321,6 +1321,7 @@ impl Controller for Simulator {
                         }
                         None => None,
                     };
+                    let jacobian = a.joints.as_ref().filter(|_| joints.is_some()).and_then(|j| j.jacobian().map(|jac| (j.chain(), jac)));
                     let input = ForceInput {
                         time,
                         unit: UnitId(i),
@@ -1328,6 +1329,7 @@ impl Controller for Simulator {
                         velocity: [a.arm.velocity.x, a.arm.velocity.y, a.arm.velocity.z],
                         contact: wrench,
                         joints,
+                        jacobian,
                     };
                     a.source.measure(&input)
                 }

@@ -6,14 +6,14 @@
 //! Coulomb level (thesis 14 names both as what the simple model of eq. 10.10 misses).
 //! All randomness comes from one seed.
 
-use nalgebra::{Matrix3, Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::{JointSample, GRAVITY};
-use crate::kinematics::{jacobian_at, ArmModel, Chain, JointVector, LinkInertial, Pose, Wrench, DOF};
+use crate::kinematics::{jacobian_at, ArmModel, Chain, Jacobian, JointVector, LinkInertial, Pose, Wrench, DOF};
 
 /// Stribeck friction of one joint with load dependence:
 /// `tau = (c(v) + mu |tau_load| + (s - c) exp(-(v/vs)^2)) tanh(v/eps) + b v`
@@ -72,7 +72,25 @@ pub struct TruthModel {
     chain: Chain,
     model_links: [LinkInertial; DOF],
     real_links: [LinkInertial; DOF],
+    model_inertia: [Matrix3<f64>; DOF],
+    real_inertia: [Matrix3<f64>; DOF],
     rng: Pcg64,
+    /// The noise-free part of the last sample, reused while the arm rests.
+    last: Option<Noiseless>,
+}
+
+/// Everything in a sample but the measurement noise, with what it was computed from: an
+/// arm at rest under an unchanged contact has exactly the same torques every cycle, so a
+/// sample whose inputs equal these exactly reuses them (bit-identical, no RNEA).
+#[derive(Debug, Clone, Copy)]
+struct Noiseless {
+    state: JointState,
+    f_ext: Wrench,
+    friction: [StribeckJoint; DOF],
+    /// Rigid-body torques, contact and friction: `tau_mot` before the noise.
+    tau: JointVector,
+    tau_ff: JointVector,
+    tau_grav: JointVector,
 }
 
 impl TruthModel {
@@ -117,14 +135,28 @@ impl TruthModel {
         let chain = model.chain();
         let model_links = dynamic_links(&model, &chain);
         let real_links = dynamic_links(&real, &chain);
-        TruthModel { model, real, friction, noise_std: [0.02; DOF], chain, model_links, real_links, rng }
+        TruthModel {
+            model,
+            real,
+            friction,
+            noise_std: [0.02; DOF],
+            chain,
+            model_inertia: model_links.map(|l| l.inertia_matrix()),
+            real_inertia: real_links.map(|l| l.inertia_matrix()),
+            model_links,
+            real_links,
+            rng,
+            last: None,
+        }
     }
 
     /// Replaces the real arm's mass properties (kinematics must be the model's), e.g.
     /// with the model itself to take model-mass errors out of an error analysis.
     pub fn set_real(&mut self, real: ArmModel) {
         self.real_links = dynamic_links(&real, &self.chain);
+        self.real_inertia = self.real_links.map(|l| l.inertia_matrix());
         self.real = real;
+        self.last = None;
     }
 
     /// The kinematic chain (shared by model and real arm: kinematics are exact).
@@ -136,21 +168,63 @@ impl TruthModel {
     /// external wrench `f_ext` at the TCP (base coordinates), with the controller's
     /// feed-forward and gravity compensation from its model.
     pub fn sample(&mut self, time: f64, state: &JointState, f_ext: &Wrench) -> JointSample {
+        let base = match self.resting(state, f_ext) {
+            Some(last) => last,
+            None => {
+                let frames = self.chain.joint_frames(&state.q);
+                let tcp = self.chain.tcp_pose(&frames);
+                let j = jacobian_at(&frames, &tcp.translation.vector, DOF);
+                self.noiseless(state, f_ext, &frames, &j)
+            }
+        };
+        self.noisy(time, &base)
+    }
+
+    /// [`TruthModel::sample`] for a caller that has the joint frames
+    /// ([`Chain::joint_frames`]) and the TCP Jacobian of `state.q` on this model's chain
+    /// already, e.g. from inverse kinematics: the same sample without computing them again.
+    pub fn sample_at(&mut self, time: f64, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian) -> JointSample {
+        let base = match self.resting(state, f_ext) {
+            Some(last) => last,
+            None => self.noiseless(state, f_ext, frames, jacobian),
+        };
+        self.noisy(time, &base)
+    }
+
+    /// The last sample's noise-free part when it holds for these inputs: they are exactly
+    /// the same (and so is the friction, whose fields are public).
+    fn resting(&self, state: &JointState, f_ext: &Wrench) -> Option<Noiseless> {
+        self.last.filter(|l| l.state == *state && l.f_ext == *f_ext && l.friction == self.friction)
+    }
+
+    /// Computes the noise-free part of a sample: three RNEA evaluations (the real arm with
+    /// gravity, the model's dynamics, the model's gravity) sharing the link transforms and
+    /// the motion of the outward pass, the contact through `J^T`, and friction.
+    fn noiseless(&mut self, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian) -> Noiseless {
         let zero = JointVector::zeros();
         let g = Vector3::new(0.0, 0.0, -GRAVITY);
-        let frames = self.chain.joint_frames(&state.q);
-        let rigid_true = inverse_dynamics(&self.real_links, &frames, &state.dq, &state.ddq, &g);
-        let tcp = self.chain.tcp_pose(&frames);
-        let tau_ext = jacobian_at(&frames, &tcp.translation.vector, DOF).transpose() * f_ext;
-        let tau_ff = inverse_dynamics(&self.model_links, &frames, &state.dq, &state.ddq, &Vector3::zeros());
-        let tau_grav = inverse_dynamics(&self.model_links, &frames, &zero, &zero, &g);
+        let geometry = LinkGeometry::new(frames);
+        let moving = LinkMotion::new(&geometry, &state.dq, &state.ddq);
+        let rigid_true = rnea_pass(&self.real_links, &self.real_inertia, &geometry, &moving, &g);
+        let tau_ext = jacobian.transpose() * f_ext;
+        let tau_ff = rnea_pass(&self.model_links, &self.model_inertia, &geometry, &moving, &Vector3::zeros());
+        let still = LinkMotion::new(&geometry, &zero, &zero);
+        let tau_grav = rnea_pass(&self.model_links, &self.model_inertia, &geometry, &still, &g);
         let load = rigid_true + tau_ext;
+        let tau = JointVector::from_fn(|i, _| load[i] + self.friction[i].torque(state.dq[i], load[i]));
+        let n = Noiseless { state: *state, f_ext: *f_ext, friction: self.friction, tau, tau_ff, tau_grav };
+        self.last = Some(n);
+        n
+    }
+
+    /// A noise-free part with fresh measurement noise.
+    fn noisy(&mut self, time: f64, base: &Noiseless) -> JointSample {
         let noise = Normal::new(0.0, 1.0).ok();
         let tau_mot = JointVector::from_fn(|i, _| {
             let n = noise.map_or(0.0, |d| d.sample(&mut self.rng)) * self.noise_std[i];
-            load[i] + self.friction[i].torque(state.dq[i], load[i]) + n
+            base.tau[i] + n
         });
-        JointSample { time, q: state.q, dq: state.dq, tau_mot, tau_ff, tau_grav }
+        JointSample { time, q: base.state.q, dq: base.state.dq, tau_mot, tau_ff: base.tau_ff, tau_grav: base.tau_grav }
     }
 }
 
@@ -186,31 +260,86 @@ pub fn inverse_dynamics(
     ddq: &JointVector,
     gravity: &Vector3<f64>,
 ) -> JointVector {
+    let geometry = LinkGeometry::new(frames);
+    let motion = LinkMotion::new(&geometry, dq, ddq);
+    rnea_pass(links, &links.map(|l| l.inertia_matrix()), &geometry, &motion, gravity)
+}
+
+/// Each link frame in its parent's frame, and the inverse rotation: what every RNEA
+/// pass at one configuration shares.
+struct LinkGeometry {
+    local: [Pose; DOF],
+    rt: [Rotation3<f64>; DOF],
+}
+
+impl LinkGeometry {
+    fn new(frames: &[Pose; DOF]) -> LinkGeometry {
+        let mut prev = Pose::identity();
+        let mut local = [Pose::identity(); DOF];
+        let mut rt = [Rotation3::identity(); DOF];
+        for i in 0..DOF {
+            let t = prev.inverse() * frames[i];
+            local[i] = t;
+            rt[i] = t.rotation.inverse();
+            prev = frames[i];
+        }
+        LinkGeometry { local, rt }
+    }
+}
+
+/// The outward pass's angular velocities and accelerations of each link (own frame), and
+/// the part of each link's linear acceleration that comes from the parent's rotation:
+/// independent of masses and gravity, so passes with the same joint motion share them.
+struct LinkMotion {
+    w: [Vector3<f64>; DOF],
+    dw: [Vector3<f64>; DOF],
+    /// `dw_{i-1} x p_i + w_{i-1} x (w_{i-1} x p_i)`: the linear acceleration of frame `i`
+    /// is `R_i^T (this + dv_{i-1})`.
+    carried: [Vector3<f64>; DOF],
+}
+
+impl LinkMotion {
+    fn new(geometry: &LinkGeometry, dq: &JointVector, ddq: &JointVector) -> LinkMotion {
+        let z = Vector3::z();
+        let mut w = Vector3::zeros();
+        let mut dw = Vector3::zeros();
+        let mut out = LinkMotion { w: [Vector3::zeros(); DOF], dw: [Vector3::zeros(); DOF], carried: [Vector3::zeros(); DOF] };
+        for i in 0..DOF {
+            let rt = &geometry.rt[i];
+            let p = geometry.local[i].translation.vector;
+            let w_new = rt * w + dq[i] * z;
+            let dw_new = rt * dw + (rt * w).cross(&(dq[i] * z)) + ddq[i] * z;
+            out.carried[i] = dw.cross(&p) + w.cross(&w.cross(&p));
+            w = w_new;
+            dw = dw_new;
+            out.w[i] = w;
+            out.dw[i] = dw;
+        }
+        out
+    }
+}
+
+/// One RNEA evaluation for link masses `links` (inertia tensors `inertia`) given the
+/// shared geometry and motion: the linear accelerations with gravity, then the inward
+/// force and moment pass.
+fn rnea_pass(
+    links: &[LinkInertial; DOF],
+    inertia: &[Matrix3<f64>; DOF],
+    geometry: &LinkGeometry,
+    motion: &LinkMotion,
+    gravity: &Vector3<f64>,
+) -> JointVector {
     let z = Vector3::z();
-    // Outward pass, everything in the link's own frame.
-    let mut w = Vector3::zeros();
-    let mut dw = Vector3::zeros();
     let mut dv = -gravity;
     let mut force = [Vector3::zeros(); DOF];
     let mut moment = [Vector3::zeros(); DOF];
-    let mut prev = Pose::identity();
-    let mut local = [Pose::identity(); DOF];
     for i in 0..DOF {
-        let t = prev.inverse() * frames[i];
-        local[i] = t;
-        prev = frames[i];
-        let rt = t.rotation.inverse();
-        let p = t.translation.vector;
-        let w_new = rt * w + dq[i] * z;
-        let dw_new = rt * dw + (rt * w).cross(&(dq[i] * z)) + ddq[i] * z;
-        dv = rt * (dw.cross(&p) + w.cross(&w.cross(&p)) + dv);
-        w = w_new;
-        dw = dw_new;
+        dv = geometry.rt[i] * (motion.carried[i] + dv);
+        let (w, dw) = (&motion.w[i], &motion.dw[i]);
         let c = Vector3::from(links[i].com);
         let dvc = dw.cross(&c) + w.cross(&w.cross(&c)) + dv;
-        let inertia = links[i].inertia_matrix();
         force[i] = links[i].mass * dvc;
-        moment[i] = inertia * dw + w.cross(&(inertia * w));
+        moment[i] = inertia[i] * dw + w.cross(&(inertia[i] * w));
     }
     // Inward pass.
     let mut f = Vector3::zeros();
@@ -218,7 +347,7 @@ pub fn inverse_dynamics(
     let mut tau = JointVector::zeros();
     for i in (0..DOF).rev() {
         let (rf, rn, p) = if i + 1 < DOF {
-            let t = local[i + 1];
+            let t = geometry.local[i + 1];
             (t.rotation * f, t.rotation * n, t.translation.vector)
         } else {
             (Vector3::zeros(), Vector3::zeros(), Vector3::zeros())

@@ -13,8 +13,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 use super::sensor::{ForceInput, ForceSource};
 use crate::controller::{pose_to_iso, Pose, Wrench};
 use crate::estimate::friction::Branch;
-use crate::estimate::{Calibration, CalibrationOptions, Estimator, FrictionModel};
-use crate::kinematics::ArmModel;
+use crate::estimate::{Calibration, CalibrationOptions, EstimateError, Estimator, FrictionModel, JointSample};
+use crate::kinematics::{ArmModel, Jacobian, Wrench as ArmWrench};
+use crate::span::Span;
 
 /// Longest moving-average window, cycles.
 pub const MAX_WINDOW: usize = 64;
@@ -60,9 +61,13 @@ impl EstimatedForce {
     }
 
     /// The unfiltered estimate of one sample as the wrench the robot applies, cell frame.
-    fn raw(&mut self, input: &ForceInput) -> Option<Wrench> {
+    fn raw(&mut self, input: &ForceInput<'_>) -> Option<Wrench> {
         let s = input.joints.as_ref()?;
-        let f = self.estimator.estimate(s).ok()?;
+        let f = match input.jacobian {
+            Some((chain, j)) if chain == self.estimator.chain() => estimate_with(&self.estimator, s, j),
+            _ => self.estimator.estimate(s),
+        }
+        .ok()?;
         let force = self.base * Vector3::new(f[0], f[1], f[2]);
         let torque = self.base * Vector3::new(f[3], f[4], f[5]);
         Some([-force.x, -force.y, -force.z, -torque.x, -torque.y, -torque.z])
@@ -70,7 +75,7 @@ impl EstimatedForce {
 }
 
 impl ForceSource for EstimatedForce {
-    fn measure(&mut self, input: &ForceInput) -> Option<Wrench> {
+    fn measure(&mut self, input: &ForceInput<'_>) -> Option<Wrench> {
         self.estimates += 1;
         let Some(w) = self.raw(input) else {
             self.failures += 1;
@@ -94,6 +99,17 @@ impl ForceSource for EstimatedForce {
     fn needs_joints(&self) -> bool {
         true
     }
+}
+
+/// [`Estimator::estimate`] with the Jacobian at `s.q` given (on the estimator's chain): the
+/// same checks and the same arithmetic, without the forward kinematics.
+fn estimate_with(estimator: &Estimator, s: &JointSample, j: &Jacobian) -> Result<ArmWrench, EstimateError> {
+    for (name, v) in [("q", &s.q), ("dq", &s.dq), ("tau_mot", &s.tau_mot), ("tau_ff", &s.tau_ff), ("tau_grav", &s.tau_grav)] {
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err(EstimateError::NonFiniteInput { what: name, location: Span::default() });
+        }
+    }
+    estimator.estimate_with_jacobian(j, &estimator.residual(s))
 }
 
 /// The calibration an uncalibrated arm starts from: the arm model's published friction

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{pose_to_iso, Pose};
 use crate::estimate::truth::{JointState, TruthModel};
 use crate::estimate::JointSample;
-use crate::kinematics::{ArmModel, Chain, Jacobian, JointVector, Pose as ArmPose, Wrench as ArmWrench, DOF};
+use crate::kinematics::{jacobian_at, ArmModel, Chain, Jacobian, JointVector, Pose as ArmPose, Wrench as ArmWrench, DOF};
 
 /// Position tolerance of the IK solution, m (0.1 um: finite differences of the angles
 /// must not see the solver's residual).
@@ -110,28 +110,58 @@ fn rotation_error(a: &Rotation3<f64>, b: &Rotation3<f64>) -> Vector3<f64> {
 /// A joint configuration reaching `target` (arm base frame, m), found by damped least
 /// squares from `seed`. Joint angles are kept inside the limits.
 pub fn solve(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVector, max_iterations: usize) -> Result<JointVector, IkFailure> {
-    solve_from(chain, model, target, seed, None, max_iterations).map(|(q, _)| q)
+    let mut kin = Kinematics::at(chain, seed);
+    solve_from(chain, model, target, seed, &mut kin, true, max_iterations)
 }
 
-/// [`solve`] with the seed's pose and Jacobian when the caller has them already: a
-/// resting arm then costs one forward kinematics per cycle instead of two. Also returns the
-/// pose and Jacobian at the solution, which the next cycle starts from.
-fn solve_from(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVector, mut known: Option<(ArmPose, Jacobian)>, max_iterations: usize) -> Result<(JointVector, (ArmPose, Jacobian)), IkFailure> {
+/// Joint frames, TCP pose and TCP Jacobian at one configuration: what the solver, the
+/// real arm's torques and the estimator all need at the solution.
+#[derive(Debug, Clone, Copy)]
+struct Kinematics {
+    frames: [ArmPose; DOF],
+    pose: ArmPose,
+    jacobian: Jacobian,
+}
+
+impl Kinematics {
+    /// The same values as [`Chain::forward_and_jacobian`], with the frames kept.
+    fn at(chain: &Chain, q: &JointVector) -> Kinematics {
+        let frames = chain.joint_frames(q);
+        let pose = chain.tcp_pose(&frames);
+        let jacobian = jacobian_at(&frames, &pose.translation.vector, DOF);
+        Kinematics { frames, pose, jacobian }
+    }
+
+    fn update(&mut self, chain: &Chain, q: &JointVector) {
+        self.frames = chain.joint_frames(q);
+        self.pose = chain.tcp_pose(&self.frames);
+        self.jacobian = jacobian_at(&self.frames, &self.pose.translation.vector, DOF);
+    }
+}
+
+/// [`solve`] working in `kin`, which holds the kinematics of `seed` already when `known`
+/// (a resting arm then costs no forward kinematics at all), and on success holds those of
+/// the solution, which the next cycle starts from.
+fn solve_from(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVector, kin: &mut Kinematics, known: bool, max_iterations: usize) -> Result<JointVector, IkFailure> {
     if !(target.translation.vector.iter().all(|v| v.is_finite()) && target.rotation.matrix().iter().all(|v| v.is_finite())) {
         return Err(IkFailure::NotFinite);
     }
     let mut q = *seed;
+    let mut fresh = known;
     for _ in 0..max_iterations.max(1) {
-        let (pose, j) = known.take().unwrap_or_else(|| chain.forward_and_jacobian(&q));
-        let ep = target.translation.vector - pose.translation.vector;
-        let er = rotation_error(&pose.rotation, &target.rotation);
+        if !fresh {
+            kin.update(chain, &q);
+        }
+        fresh = false;
+        let ep = target.translation.vector - kin.pose.translation.vector;
+        let er = rotation_error(&kin.pose.rotation, &target.rotation);
         let err = Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z);
         if ep.norm() < IK_POSITION_TOLERANCE && er.norm() < IK_ROTATION_TOLERANCE {
-            return Ok((q, (pose, j)));
+            return Ok(q);
         }
         let n = err.norm();
         let e = if n > MAX_STEP { err * (MAX_STEP / n) } else { err };
-        let Some(dq) = dls_step(&j, &e) else { break };
+        let Some(dq) = dls_step(&kin.jacobian, &e) else { break };
         q += dq;
         clamp_to_limits(&mut q, model);
         if !q.iter().all(|v| v.is_finite()) {
@@ -140,11 +170,11 @@ fn solve_from(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVec
     }
     // Not converged: a joint pinned at its limit is the likely reason; otherwise the pose
     // is out of reach.
-    let (pose, j) = chain.forward_and_jacobian(&q);
-    let ep = (target.translation.vector - pose.translation.vector).norm();
-    let er = rotation_error(&pose.rotation, &target.rotation).norm();
+    kin.update(chain, &q);
+    let ep = (target.translation.vector - kin.pose.translation.vector).norm();
+    let er = rotation_error(&kin.pose.rotation, &target.rotation).norm();
     if ep < 10.0 * IK_POSITION_TOLERANCE && er < 10.0 * IK_ROTATION_TOLERANCE {
-        return Ok((q, (pose, j)));
+        return Ok(q);
     }
     // Far off, the arm is simply too short (stretched joints end up at limits as well).
     let near = ep < 0.05;
@@ -199,9 +229,10 @@ pub struct JointArm {
     state: JointState,
     /// Latest logged sample.
     sample: JointSample,
-    /// Pose and Jacobian at `state.q`, kept from the last solve so that the next cycle does
-    /// not compute them again.
-    at_q: Option<(JointVector, ArmPose, Jacobian)>,
+    /// Kinematics at `state.q` when `kin_valid`, kept from the last solve so that neither
+    /// the next cycle nor the torques and the estimator compute them again.
+    kin: Kinematics,
+    kin_valid: bool,
 }
 
 impl JointArm {
@@ -214,7 +245,6 @@ impl JointArm {
         let base = pose_to_iso(&config.base);
         let truth = TruthModel::new(config.model.clone(), config.arm_seed).with_noise_seed(noise_seed);
         let mut arm = JointArm {
-            chain,
             base,
             base_inv: base.inverse(),
             truth,
@@ -227,7 +257,9 @@ impl JointArm {
                 tau_ff: JointVector::zeros(),
                 tau_grav: JointVector::zeros(),
             },
-            at_q: None,
+            kin: Kinematics::at(&chain, &JointVector::zeros()),
+            kin_valid: false,
+            chain,
             config,
         };
         let target = arm.to_arm(tcp);
@@ -245,6 +277,11 @@ impl JointArm {
         }
         arm.state.q = q;
         Ok(arm)
+    }
+
+    /// The kinematic chain of the arm model.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
     }
 
     /// The configuration.
@@ -295,21 +332,21 @@ impl JointArm {
     pub fn track(&mut self, tcp: &Isometry3<f64>, dt: f64) -> Result<(), IkFailure> {
         let target = self.to_arm(tcp);
         let q0 = self.state.q;
-        let (now, j) = match self.at_q.take() {
-            Some((q, pose, j)) if q == q0 => (pose, j),
-            _ => self.chain.forward_and_jacobian(&q0),
-        };
-        let travel = (target.translation.vector - now.translation.vector).norm() + 0.1 * rotation_error(&now.rotation, &target.rotation).norm();
+        if !self.kin_valid {
+            self.kin.update(&self.chain, &q0);
+        }
+        let travel = (target.translation.vector - self.kin.pose.translation.vector).norm() + 0.1 * rotation_error(&self.kin.pose.rotation, &target.rotation).norm();
         // Within the solver's own precision the TCP has not moved: no null-space step (it is
-        // in proportion to the travel anyway), and the pose just computed seeds the solver.
+        // in proportion to the travel anyway), and the kinematics at hand seed the solver.
         let (seed, known) = if travel > REST_TRAVEL {
-            (q0 + null_space_step(&j, &q0, &self.config.model, NULL_SPACE_GAIN * travel), None)
+            (q0 + null_space_step(&self.kin.jacobian, &q0, &self.config.model, NULL_SPACE_GAIN * travel), false)
         } else {
-            (q0, Some((now, j)))
+            (q0, true)
         };
-        match solve_from(&self.chain, &self.config.model, &target, &seed, known, IK_ITERATIONS_PER_CYCLE) {
-            Ok((q, (pose, jq))) => {
-                self.at_q = Some((q, pose, jq));
+        let solved = solve_from(&self.chain, &self.config.model, &target, &seed, &mut self.kin, known, IK_ITERATIONS_PER_CYCLE);
+        self.kin_valid = solved.is_ok();
+        match solved {
+            Ok(q) => {
                 let dq = (q - q0) / dt;
                 self.state.ddq = (dq - self.state.dq) / dt;
                 self.state.dq = dq;
@@ -322,6 +359,12 @@ impl JointArm {
                 Err(e)
             }
         }
+    }
+
+    /// The TCP Jacobian (arm base frame) at the current joint angles, when the last solve
+    /// left it at hand.
+    pub fn jacobian(&self) -> Option<&Jacobian> {
+        self.kin_valid.then_some(&self.kin.jacobian)
     }
 
     /// The wrench of the payload in the estimator's convention (eq. 10.15), arm base frame.
@@ -343,7 +386,11 @@ impl JointArm {
     /// state and `external` (from [`JointArm::external_wrench`]), with the controller's
     /// feed-forward and gravity compensation.
     pub fn measure(&mut self, time: f64, external: &ArmWrench) -> &JointSample {
-        self.sample = self.truth.sample(time, &self.state, external);
+        self.sample = if self.kin_valid {
+            self.truth.sample_at(time, &self.state, external, &self.kin.frames, &self.kin.jacobian)
+        } else {
+            self.truth.sample(time, &self.state, external)
+        };
         &self.sample
     }
 }

@@ -13,10 +13,11 @@ use rand_distr::{Distribution, Normal};
 
 use crate::controller::{UnitId, Wrench};
 use crate::estimate::JointSample;
+use crate::kinematics::{Chain, Jacobian};
 
 /// What a force source gets each cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ForceInput {
+pub struct ForceInput<'a> {
     /// Simulated time, s.
     pub time: f64,
     /// The arm.
@@ -29,6 +30,10 @@ pub struct ForceInput {
     pub contact: Wrench,
     /// The arm's joint sample of this cycle, on arms with a joint model.
     pub joints: Option<JointSample>,
+    /// The joint model's kinematic chain and its TCP Jacobian at the sample's angles, when
+    /// the simulator has them at hand: an estimator on the same chain need not compute
+    /// the Jacobian again.
+    pub jacobian: Option<(&'a Chain, &'a Jacobian)>,
 }
 
 /// Turns the true contact wrench into what the controller reports (base frame).
@@ -36,7 +41,7 @@ pub trait ForceSource {
     /// The reading for this cycle; `None` when there is no valid reading (an estimator at a
     /// singular configuration): the simulator then holds the last valid reading and marks
     /// the sample invalid, as for a sensor dropout.
-    fn measure(&mut self, input: &ForceInput) -> Option<Wrench>;
+    fn measure(&mut self, input: &ForceInput<'_>) -> Option<Wrench>;
 
     /// True when the source reads the joint sample, so it needs an arm with a joint model.
     fn needs_joints(&self) -> bool {
@@ -63,7 +68,7 @@ impl FtSensor {
 }
 
 impl ForceSource for FtSensor {
-    fn measure(&mut self, input: &ForceInput) -> Option<Wrench> {
+    fn measure(&mut self, input: &ForceInput<'_>) -> Option<Wrench> {
         let mut w = input.contact;
         if let Some(n) = &self.force {
             for v in w.iter_mut().take(3) {
