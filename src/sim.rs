@@ -1313,9 +1313,10 @@ impl Controller for Simulator {
                     let joints = match a.joints.as_mut().filter(|_| wants_torques) {
                         Some(j) => {
                             let external = j.external_wrench(&wrench);
-                            let s = *j.measure(time, &external);
-                            if let Some(log) = a.log.as_mut().filter(|l| l.len() < MAX_LOG_SAMPLES) {
-                                log.push((s, external));
+                            let log = a.log.as_mut().filter(|l| l.len() < MAX_LOG_SAMPLES);
+                            let (s, apart) = j.measure(time, &external, log.is_some());
+                            if let (Some(log), Some(apart)) = (log, apart) {
+                                log.push((apart, external));
                             }
                             Some(s)
                         }

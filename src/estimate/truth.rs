@@ -89,8 +89,10 @@ struct Noiseless {
     friction: [StribeckJoint; DOF],
     /// Rigid-body torques, contact and friction: `tau_mot` before the noise.
     tau: JointVector,
-    tau_ff: JointVector,
-    tau_grav: JointVector,
+    /// The controller's feed-forward and gravity compensation, apart.
+    split: Option<(JointVector, JointVector)>,
+    /// Their sum, from one RNEA pass with gravity.
+    combined: Option<JointVector>,
 }
 
 impl TruthModel {
@@ -168,64 +170,114 @@ impl TruthModel {
     /// external wrench `f_ext` at the TCP (base coordinates), with the controller's
     /// feed-forward and gravity compensation from its model.
     pub fn sample(&mut self, time: f64, state: &JointState, f_ext: &Wrench) -> JointSample {
-        let base = match self.resting(state, f_ext) {
+        let base = match self.resting(state, f_ext, true, false) {
             Some(last) => last,
             None => {
                 let frames = self.chain.joint_frames(&state.q);
                 let tcp = self.chain.tcp_pose(&frames);
                 let j = jacobian_at(&frames, &tcp.translation.vector, DOF);
-                self.noiseless(state, f_ext, &frames, &j)
+                self.noiseless(state, f_ext, &frames, &j, true, false)
             }
         };
-        self.noisy(time, &base)
+        let tau_mot = self.noise(&base);
+        split_sample(time, &base, tau_mot)
     }
 
     /// [`TruthModel::sample`] for a caller that has the joint frames
     /// ([`Chain::joint_frames`]) and the TCP Jacobian of `state.q` on this model's chain
     /// already, e.g. from inverse kinematics: the same sample without computing them again.
     pub fn sample_at(&mut self, time: f64, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian) -> JointSample {
-        let base = match self.resting(state, f_ext) {
+        let base = match self.resting(state, f_ext, true, false) {
             Some(last) => last,
-            None => self.noiseless(state, f_ext, frames, jacobian),
+            None => self.noiseless(state, f_ext, frames, jacobian, true, false),
         };
-        self.noisy(time, &base)
+        let tau_mot = self.noise(&base);
+        split_sample(time, &base, tau_mot)
     }
 
-    /// The last sample's noise-free part when it holds for these inputs: they are exactly
-    /// the same (and so is the friction, whose fields are public).
-    fn resting(&self, state: &JointState, f_ext: &Wrench) -> Option<Noiseless> {
-        self.last.filter(|l| l.state == *state && l.f_ext == *f_ext && l.friction == self.friction)
+    /// One cycle for an estimator, which uses the controller's torques only as the sum
+    /// `tau_ff + tau_grav`: the sample carries that sum in `tau_ff` (and zero in
+    /// `tau_grav`), from one RNEA pass of the model with gravity that shares the real
+    /// arm's outward pass. With `split`, also the same cycle (same noise) with the two
+    /// apart, as [`TruthModel::sample_at`] gives them, for a joint log. Frames and Jacobian
+    /// as for [`TruthModel::sample_at`].
+    pub fn sample_combined_at(
+        &mut self,
+        time: f64,
+        state: &JointState,
+        f_ext: &Wrench,
+        frames: &[Pose; DOF],
+        jacobian: &Jacobian,
+        split: bool,
+    ) -> (JointSample, Option<JointSample>) {
+        let base = match self.resting(state, f_ext, split, true) {
+            Some(last) => last,
+            None => self.noiseless(state, f_ext, frames, jacobian, split, true),
+        };
+        let tau_mot = self.noise(&base);
+        let combined = JointSample {
+            time,
+            q: base.state.q,
+            dq: base.state.dq,
+            tau_mot,
+            tau_ff: base.combined.unwrap_or_default(),
+            tau_grav: JointVector::zeros(),
+        };
+        (combined, split.then(|| split_sample(time, &base, tau_mot)))
     }
 
-    /// Computes the noise-free part of a sample: three RNEA evaluations (the real arm with
-    /// gravity, the model's dynamics, the model's gravity) sharing the link transforms and
-    /// the motion of the outward pass, the contact through `J^T`, and friction.
-    fn noiseless(&mut self, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian) -> Noiseless {
+    /// The last sample's noise-free part when it holds for these inputs (they are exactly
+    /// the same, and so is the friction, whose fields are public) and has the parts asked for.
+    fn resting(&self, state: &JointState, f_ext: &Wrench, split: bool, combined: bool) -> Option<Noiseless> {
+        self.last.filter(|l| {
+            l.state == *state
+                && l.f_ext == *f_ext
+                && l.friction == self.friction
+                && (!split || l.split.is_some())
+                && (!combined || l.combined.is_some())
+        })
+    }
+
+    /// Computes the noise-free part of a sample: RNEA of the real arm with gravity, the
+    /// contact through `J^T`, friction, and the controller's torques from its model, apart
+    /// (dynamics and gravity, as the controller computes them) and/or as one sum. The
+    /// passes share the link transforms and the outward motion.
+    fn noiseless(&mut self, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian, split: bool, combined: bool) -> Noiseless {
         let zero = JointVector::zeros();
         let g = Vector3::new(0.0, 0.0, -GRAVITY);
         let geometry = LinkGeometry::new(frames);
         let moving = LinkMotion::new(&geometry, &state.dq, &state.ddq);
-        let rigid_true = rnea_pass(&self.real_links, &self.real_inertia, &geometry, &moving, &g);
+        let dv = accelerations(&geometry, &moving, &g);
+        let rigid_true = rnea_inward(&self.real_links, &self.real_inertia, &geometry, &moving, &dv);
         let tau_ext = jacobian.transpose() * f_ext;
-        let tau_ff = rnea_pass(&self.model_links, &self.model_inertia, &geometry, &moving, &Vector3::zeros());
-        let still = LinkMotion::new(&geometry, &zero, &zero);
-        let tau_grav = rnea_pass(&self.model_links, &self.model_inertia, &geometry, &still, &g);
+        let split = split.then(|| {
+            let tau_ff = rnea_pass(&self.model_links, &self.model_inertia, &geometry, &moving, &Vector3::zeros());
+            let still = LinkMotion::new(&geometry, &zero, &zero);
+            let tau_grav = rnea_pass(&self.model_links, &self.model_inertia, &geometry, &still, &g);
+            (tau_ff, tau_grav)
+        });
+        let combined = combined.then(|| rnea_inward(&self.model_links, &self.model_inertia, &geometry, &moving, &dv));
         let load = rigid_true + tau_ext;
         let tau = JointVector::from_fn(|i, _| load[i] + self.friction[i].torque(state.dq[i], load[i]));
-        let n = Noiseless { state: *state, f_ext: *f_ext, friction: self.friction, tau, tau_ff, tau_grav };
+        let n = Noiseless { state: *state, f_ext: *f_ext, friction: self.friction, tau, split, combined };
         self.last = Some(n);
         n
     }
 
-    /// A noise-free part with fresh measurement noise.
-    fn noisy(&mut self, time: f64, base: &Noiseless) -> JointSample {
+    /// Motor torques: a noise-free part with fresh measurement noise.
+    fn noise(&mut self, base: &Noiseless) -> JointVector {
         let noise = Normal::new(0.0, 1.0).ok();
-        let tau_mot = JointVector::from_fn(|i, _| {
+        JointVector::from_fn(|i, _| {
             let n = noise.map_or(0.0, |d| d.sample(&mut self.rng)) * self.noise_std[i];
             base.tau[i] + n
-        });
-        JointSample { time, q: base.state.q, dq: base.state.dq, tau_mot, tau_ff: base.tau_ff, tau_grav: base.tau_grav }
+        })
     }
+}
+
+/// A logged sample with feed-forward and gravity compensation apart.
+fn split_sample(time: f64, base: &Noiseless, tau_mot: JointVector) -> JointSample {
+    let (tau_ff, tau_grav) = base.split.unwrap_or_default();
+    JointSample { time, q: base.state.q, dq: base.state.dq, tau_mot, tau_ff, tau_grav }
 }
 
 /// The links' mass properties with the tool rigidly added to link 7 (in frame 7).
@@ -329,15 +381,37 @@ fn rnea_pass(
     motion: &LinkMotion,
     gravity: &Vector3<f64>,
 ) -> JointVector {
-    let z = Vector3::z();
+    rnea_inward(links, inertia, geometry, motion, &accelerations(geometry, motion, gravity))
+}
+
+/// The linear acceleration of each link frame (own frame), gravity included as an
+/// upward acceleration of the base: independent of the masses.
+fn accelerations(geometry: &LinkGeometry, motion: &LinkMotion, gravity: &Vector3<f64>) -> [Vector3<f64>; DOF] {
     let mut dv = -gravity;
+    let mut out = [Vector3::zeros(); DOF];
+    for i in 0..DOF {
+        dv = geometry.rt[i] * (motion.carried[i] + dv);
+        out[i] = dv;
+    }
+    out
+}
+
+/// The mass-dependent rest of an RNEA evaluation: link forces and moments from the
+/// motion and the frame accelerations `dv`, then the inward pass to joint torques.
+fn rnea_inward(
+    links: &[LinkInertial; DOF],
+    inertia: &[Matrix3<f64>; DOF],
+    geometry: &LinkGeometry,
+    motion: &LinkMotion,
+    dv: &[Vector3<f64>; DOF],
+) -> JointVector {
+    let z = Vector3::z();
     let mut force = [Vector3::zeros(); DOF];
     let mut moment = [Vector3::zeros(); DOF];
     for i in 0..DOF {
-        dv = geometry.rt[i] * (motion.carried[i] + dv);
         let (w, dw) = (&motion.w[i], &motion.dw[i]);
         let c = Vector3::from(links[i].com);
-        let dvc = dw.cross(&c) + w.cross(&w.cross(&c)) + dv;
+        let dvc = dw.cross(&c) + w.cross(&w.cross(&c)) + dv[i];
         force[i] = links[i].mass * dvc;
         moment[i] = inertia[i] * dw + w.cross(&(inertia[i] * w));
     }

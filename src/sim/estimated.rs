@@ -8,13 +8,13 @@
 //! 10.15); the simulator reports the wrench the robot applies in the cell frame, so the
 //! estimate is rotated into the cell frame and negated.
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{SMatrix, UnitQuaternion, Vector3};
 
 use super::sensor::{ForceInput, ForceSource};
 use crate::controller::{pose_to_iso, Pose, Wrench};
 use crate::estimate::friction::Branch;
 use crate::estimate::{Calibration, CalibrationOptions, EstimateError, Estimator, FrictionModel, JointSample};
-use crate::kinematics::{ArmModel, Jacobian, Wrench as ArmWrench};
+use crate::kinematics::{ArmModel, Chain, Jacobian, JointVector, Wrench as ArmWrench, DOF};
 use crate::span::Span;
 
 /// Longest moving-average window, cycles.
@@ -31,7 +31,26 @@ pub struct EstimatedForce {
     filled: usize,
     estimates: u64,
     failures: u64,
+    /// Angles of the last estimate, and the estimate's gain at them once the arm stayed.
+    last_q: Option<JointVector>,
+    gain: Option<Gain>,
 }
+
+/// The estimate as a linear map of the residual torque at one configuration,
+/// `f = K(q) tau_bar` (eq. 10.9: `K = R_F J (J^T R_F J + R_e)^-1`), taken from the
+/// estimator itself column by column. An arm at rest keeps its angles exactly, so the map
+/// holds every cycle and only the residual (noise, friction compensation) changes: one
+/// 6x7 product instead of two factorizations.
+#[derive(Debug, Clone, Copy)]
+struct Gain {
+    q: JointVector,
+    /// `None` when the estimate at `q` is no linear map (an error, or a check failed):
+    /// every cycle then goes through the estimator.
+    k: Option<SMatrix<f64, 6, DOF>>,
+}
+
+/// Relative agreement the gain must reach with the estimator on the cycle it is built.
+const GAIN_CHECK: f64 = 1e-9;
 
 impl EstimatedForce {
     /// A source using `estimator` for an arm whose base sits at `base` in the cell frame,
@@ -46,6 +65,8 @@ impl EstimatedForce {
             filled: 0,
             estimates: 0,
             failures: 0,
+            last_q: None,
+            gain: None,
         }
     }
 
@@ -63,14 +84,51 @@ impl EstimatedForce {
     /// The unfiltered estimate of one sample as the wrench the robot applies, cell frame.
     fn raw(&mut self, input: &ForceInput<'_>) -> Option<Wrench> {
         let s = input.joints.as_ref()?;
-        let f = match input.jacobian {
-            Some((chain, j)) if chain == self.estimator.chain() => estimate_with(&self.estimator, s, j),
-            _ => self.estimator.estimate(s),
-        }
-        .ok()?;
+        let f = self.estimate(s, input.jacobian).ok()?;
         let force = self.base * Vector3::new(f[0], f[1], f[2]);
         let torque = self.base * Vector3::new(f[3], f[4], f[5]);
         Some([-force.x, -force.y, -force.z, -torque.x, -torque.y, -torque.z])
+    }
+
+    /// [`Estimator::estimate`] of `s`, through the gain while the arm rests, with the
+    /// Jacobian given when it is on the estimator's chain.
+    fn estimate(&mut self, s: &JointSample, jacobian: Option<(&Chain, &Jacobian)>) -> Result<ArmWrench, EstimateError> {
+        for (name, v) in [("q", &s.q), ("dq", &s.dq), ("tau_mot", &s.tau_mot), ("tau_ff", &s.tau_ff), ("tau_grav", &s.tau_grav)] {
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(EstimateError::NonFiniteInput { what: name, location: Span::default() });
+            }
+        }
+        let tau_bar = self.estimator.residual(s);
+        if let Some(Gain { q, k: Some(k) }) = &self.gain {
+            if *q == s.q {
+                let f = k * tau_bar;
+                return if f.iter().all(|x| x.is_finite()) { Ok(f) } else { Err(EstimateError::DegenerateWeights { location: Span::default() }) };
+            }
+        }
+        let j = match jacobian {
+            Some((chain, j)) if chain == self.estimator.chain() => *j,
+            _ => self.estimator.chain().jacobian(&s.q),
+        };
+        let f = self.estimator.estimate_with_jacobian(&j, &tau_bar);
+        let stayed = self.last_q == Some(s.q) && self.gain.is_none_or(|g| g.q != s.q);
+        if stayed {
+            self.gain = Some(Gain { q: s.q, k: self.gain_at(&j, &tau_bar, &f) });
+        }
+        self.last_q = Some(s.q);
+        f
+    }
+
+    /// The estimator's map at Jacobian `j` from its response to each unit residual,
+    /// accepted only when it reproduces the estimator's result `f` for `tau_bar`.
+    fn gain_at(&self, j: &Jacobian, tau_bar: &JointVector, f: &Result<ArmWrench, EstimateError>) -> Option<SMatrix<f64, 6, DOF>> {
+        let f = f.as_ref().ok()?;
+        let mut k = SMatrix::<f64, 6, DOF>::zeros();
+        for c in 0..DOF {
+            let column = self.estimator.estimate_with_jacobian(j, &JointVector::from_fn(|i, _| if i == c { 1.0 } else { 0.0 })).ok()?;
+            k.set_column(c, &column);
+        }
+        let err = (k * tau_bar - f).norm();
+        (err <= GAIN_CHECK * (1.0 + f.norm())).then_some(k)
     }
 }
 
@@ -99,17 +157,6 @@ impl ForceSource for EstimatedForce {
     fn needs_joints(&self) -> bool {
         true
     }
-}
-
-/// [`Estimator::estimate`] with the Jacobian at `s.q` given (on the estimator's chain): the
-/// same checks and the same arithmetic, without the forward kinematics.
-fn estimate_with(estimator: &Estimator, s: &JointSample, j: &Jacobian) -> Result<ArmWrench, EstimateError> {
-    for (name, v) in [("q", &s.q), ("dq", &s.dq), ("tau_mot", &s.tau_mot), ("tau_ff", &s.tau_ff), ("tau_grav", &s.tau_grav)] {
-        if !v.iter().all(|x| x.is_finite()) {
-            return Err(EstimateError::NonFiniteInput { what: name, location: Span::default() });
-        }
-    }
-    estimator.estimate_with_jacobian(j, &estimator.residual(s))
 }
 
 /// The calibration an uncalibrated arm starts from: the arm model's published friction

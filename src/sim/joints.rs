@@ -218,6 +218,24 @@ fn null_space_step(j: &Jacobian, q: &JointVector, model: &ArmModel, amount: f64)
     proj * amount
 }
 
+/// The null-space step of [`null_space_step`] plus the damped least-squares step of
+/// [`dls_step`] towards task error `e`, both at the configuration of Jacobian `j`, with
+/// one Cholesky factorization for the two. `None` when `J J^T + lambda^2 I` cannot be
+/// factorized (not finite).
+fn first_step(j: &Jacobian, q: &JointVector, e: &Vector6<f64>, model: &ArmModel, amount: f64) -> Option<JointVector> {
+    let mid = model.mid_configuration();
+    let grad = JointVector::from_fn(|i, _| {
+        let [lo, hi] = model.limits[i];
+        let range = (hi - lo).max(1e-6);
+        (mid[i] - q[i]) / (range * range) * 4.0
+    });
+    let a: Matrix6<f64> = j * j.transpose() + Matrix6::identity() * DAMPING;
+    let c = a.cholesky()?;
+    let null = (grad - j.transpose() * c.solve(&(j * grad))) * amount;
+    let step = null + j.transpose() * c.solve(e);
+    step.iter().all(|v| v.is_finite()).then_some(step)
+}
+
 /// One simulated arm's joints: angles following the TCP, and the real arm's torques.
 #[derive(Debug, Clone)]
 pub struct JointArm {
@@ -294,7 +312,8 @@ impl JointArm {
         &self.state
     }
 
-    /// The last logged sample (what the controller measured).
+    /// The last measured sample: the logged one (torques apart) when the cycle was logged,
+    /// else the one with feed-forward and gravity compensation summed in `tau_ff`.
     pub fn sample(&self) -> &JointSample {
         &self.sample
     }
@@ -335,11 +354,25 @@ impl JointArm {
         if !self.kin_valid {
             self.kin.update(&self.chain, &q0);
         }
-        let travel = (target.translation.vector - self.kin.pose.translation.vector).norm() + 0.1 * rotation_error(&self.kin.pose.rotation, &target.rotation).norm();
+        let ep = target.translation.vector - self.kin.pose.translation.vector;
+        let er = rotation_error(&self.kin.pose.rotation, &target.rotation);
+        let travel = ep.norm() + 0.1 * er.norm();
         // Within the solver's own precision the TCP has not moved: no null-space step (it is
         // in proportion to the travel anyway), and the kinematics at hand seed the solver.
+        // A moving arm takes the null-space step and the first Newton step together, both
+        // from the kinematics at hand and one factorization of `J J^T + lambda^2 I`.
         let (seed, known) = if travel > REST_TRAVEL {
-            (q0 + null_space_step(&self.kin.jacobian, &q0, &self.config.model, NULL_SPACE_GAIN * travel), false)
+            let err = Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z);
+            let n = err.norm();
+            let e = if n > MAX_STEP { err * (MAX_STEP / n) } else { err };
+            match first_step(&self.kin.jacobian, &q0, &e, &self.config.model, NULL_SPACE_GAIN * travel) {
+                Some(step) => {
+                    let mut q = q0 + step;
+                    clamp_to_limits(&mut q, &self.config.model);
+                    (q, false)
+                }
+                None => (q0, true),
+            }
         } else {
             (q0, true)
         };
@@ -382,16 +415,20 @@ impl JointArm {
         ArmWrench::new(f.x, f.y, f.z, t.x, t.y, t.z) + self.payload_wrench()
     }
 
-    /// Logs one control cycle at `time`: the real arm's motor torques for the current joint
-    /// state and `external` (from [`JointArm::external_wrench`]), with the controller's
-    /// feed-forward and gravity compensation.
-    pub fn measure(&mut self, time: f64, external: &ArmWrench) -> &JointSample {
-        self.sample = if self.kin_valid {
-            self.truth.sample_at(time, &self.state, external, &self.kin.frames, &self.kin.jacobian)
-        } else {
-            self.truth.sample(time, &self.state, external)
-        };
-        &self.sample
+    /// Measures one control cycle at `time`: the real arm's motor torques for the current
+    /// joint state and `external` (from [`JointArm::external_wrench`]) with the
+    /// controller's feed-forward and gravity compensation. The first sample carries their
+    /// sum in `tau_ff` (an estimator needs no more, and it costs one RNEA pass fewer, see
+    /// [`TruthModel::sample_combined_at`]); with `log`, the second is the same cycle with
+    /// the two apart, as the joint log holds them.
+    pub fn measure(&mut self, time: f64, external: &ArmWrench, log: bool) -> (JointSample, Option<JointSample>) {
+        if !self.kin_valid {
+            self.kin.update(&self.chain, &self.state.q);
+            self.kin_valid = true;
+        }
+        let (combined, split) = self.truth.sample_combined_at(time, &self.state, external, &self.kin.frames, &self.kin.jacobian, log);
+        self.sample = split.unwrap_or(combined);
+        (combined, split)
     }
 }
 

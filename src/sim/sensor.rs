@@ -28,7 +28,10 @@ pub struct ForceInput<'a> {
     pub velocity: [f64; 3],
     /// The true contact wrench the tool exerts, base frame (N, Nm).
     pub contact: Wrench,
-    /// The arm's joint sample of this cycle, on arms with a joint model.
+    /// The arm's joint sample of this cycle, on arms with a joint model. Its `tau_ff` is
+    /// the controller's feed-forward and gravity compensation together (`tau_grav` is
+    /// zero): estimation uses only their sum (eq. 10.7, 10.12), and the simulator spares a
+    /// pass of inverse dynamics. The joint log has them apart.
     pub joints: Option<JointSample>,
     /// The joint model's kinematic chain and its TCP Jacobian at the sample's angles, when
     /// the simulator has them at hand: an estimator on the same chain need not compute
