@@ -1310,27 +1310,27 @@ impl Controller for Simulator {
                     // source that estimates from them or for the joint log; the F/T sensor
                     // reads the wrench directly, and tracking alone already checks reach.
                     let wants_torques = a.log.is_some() || a.source.needs_joints();
-                    let joints = match a.joints.as_mut().filter(|_| wants_torques) {
+                    let logging = a.log.as_ref().is_some_and(|l| l.len() < MAX_LOG_SAMPLES);
+                    let external = match a.joints.as_mut().filter(|_| wants_torques) {
                         Some(j) => {
                             let external = j.external_wrench(&wrench);
-                            let log = a.log.as_mut().filter(|l| l.len() < MAX_LOG_SAMPLES);
-                            let (s, apart) = j.measure(time, &external, log.is_some());
-                            if let (Some(log), Some(apart)) = (log, apart) {
-                                log.push((apart, external));
-                            }
-                            Some(s)
+                            j.measure(time, &external, logging);
+                            Some(external)
                         }
                         None => None,
                     };
-                    let jacobian = a.joints.as_ref().filter(|_| joints.is_some()).and_then(|j| j.jacobian().map(|jac| (j.chain(), jac)));
+                    let measured = a.joints.as_ref().filter(|_| external.is_some());
+                    if let (Some(log), Some(apart), Some(external)) = (a.log.as_mut().filter(|_| logging), measured.and_then(|j| j.logged()), external) {
+                        log.push((*apart, external));
+                    }
                     let input = ForceInput {
                         time,
                         unit: UnitId(i),
                         tcp: a.arm.tcp,
                         velocity: [a.arm.velocity.x, a.arm.velocity.y, a.arm.velocity.z],
                         contact: wrench,
-                        joints,
-                        jacobian,
+                        joints: measured.map(|j| j.sample()),
+                        jacobian: measured.and_then(|j| j.jacobian().map(|jac| (j.chain(), jac))),
                     };
                     a.source.measure(&input)
                 }

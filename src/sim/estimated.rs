@@ -83,7 +83,7 @@ impl EstimatedForce {
 
     /// The unfiltered estimate of one sample as the wrench the robot applies, cell frame.
     fn raw(&mut self, input: &ForceInput<'_>) -> Option<Wrench> {
-        let s = input.joints.as_ref()?;
+        let s = input.joints?;
         let f = self.estimate(s, input.jacobian).ok()?;
         let force = self.base * Vector3::new(f[0], f[1], f[2]);
         let torque = self.base * Vector3::new(f[3], f[4], f[5]);

@@ -187,9 +187,27 @@ fn solve_from(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVec
     Err(IkFailure::OutOfReach { residual_mm: ep * 1e3, residual_deg: er.to_degrees() })
 }
 
+/// `J J^T + lambda^2 I`, written out for the symmetric 6x6 result: half the products of
+/// a general matrix product, and no call into one.
+fn damped_gram(j: &Jacobian) -> Matrix6<f64> {
+    let mut a = Matrix6::zeros();
+    for r in 0..6 {
+        for c in 0..=r {
+            let mut sum = 0.0;
+            for k in 0..DOF {
+                sum += j[(r, k)] * j[(c, k)];
+            }
+            a[(r, c)] = sum;
+            a[(c, r)] = sum;
+        }
+        a[(r, r)] += DAMPING;
+    }
+    a
+}
+
 /// `J^T (J J^T + lambda^2 I)^-1 e`.
 fn dls_step(j: &Jacobian, e: &Vector6<f64>) -> Option<JointVector> {
-    let a: Matrix6<f64> = j * j.transpose() + Matrix6::identity() * DAMPING;
+    let a = damped_gram(j);
     let y = a.cholesky()?.solve(e);
     Some(j.transpose() * y)
 }
@@ -210,7 +228,7 @@ fn null_space_step(j: &Jacobian, q: &JointVector, model: &ArmModel, amount: f64)
         let range = (hi - lo).max(1e-6);
         (mid[i] - q[i]) / (range * range) * 4.0
     });
-    let a: Matrix6<f64> = j * j.transpose() + Matrix6::identity() * DAMPING;
+    let a = damped_gram(j);
     let proj = match a.cholesky() {
         Some(c) => grad - j.transpose() * c.solve(&(j * grad)),
         None => return JointVector::zeros(),
@@ -229,7 +247,7 @@ fn first_step(j: &Jacobian, q: &JointVector, e: &Vector6<f64>, model: &ArmModel,
         let range = (hi - lo).max(1e-6);
         (mid[i] - q[i]) / (range * range) * 4.0
     });
-    let a: Matrix6<f64> = j * j.transpose() + Matrix6::identity() * DAMPING;
+    let a = damped_gram(j);
     let c = a.cholesky()?;
     let null = (grad - j.transpose() * c.solve(&(j * grad))) * amount;
     let step = null + j.transpose() * c.solve(e);
@@ -245,8 +263,10 @@ pub struct JointArm {
     base_inv: Isometry3<f64>,
     truth: TruthModel,
     state: JointState,
-    /// Latest logged sample.
+    /// Latest measured sample (compensation torques summed).
     sample: JointSample,
+    /// Latest logged sample (compensation torques apart), when asked for.
+    logged: Option<JointSample>,
     /// Kinematics at `state.q` when `kin_valid`, kept from the last solve so that neither
     /// the next cycle nor the torques and the estimator compute them again.
     kin: Kinematics,
@@ -275,6 +295,7 @@ impl JointArm {
                 tau_ff: JointVector::zeros(),
                 tau_grav: JointVector::zeros(),
             },
+            logged: None,
             kin: Kinematics::at(&chain, &JointVector::zeros()),
             kin_valid: false,
             chain,
@@ -312,8 +333,8 @@ impl JointArm {
         &self.state
     }
 
-    /// The last measured sample: the logged one (torques apart) when the cycle was logged,
-    /// else the one with feed-forward and gravity compensation summed in `tau_ff`.
+    /// The last measured sample, with feed-forward and gravity compensation summed in
+    /// `tau_ff` (see [`JointArm::measure`]).
     pub fn sample(&self) -> &JointSample {
         &self.sample
     }
@@ -373,6 +394,12 @@ impl JointArm {
                 }
                 None => (q0, true),
             }
+        } else if ep.norm() < IK_POSITION_TOLERANCE && er.norm() < IK_ROTATION_TOLERANCE {
+            // At rest on the target: what the solver's first check would find.
+            self.kin_valid = true;
+            self.state.ddq = (JointVector::zeros() - self.state.dq) / dt;
+            self.state.dq = JointVector::zeros();
+            return Ok(());
         } else {
             (q0, true)
         };
@@ -417,18 +444,24 @@ impl JointArm {
 
     /// Measures one control cycle at `time`: the real arm's motor torques for the current
     /// joint state and `external` (from [`JointArm::external_wrench`]) with the
-    /// controller's feed-forward and gravity compensation. The first sample carries their
-    /// sum in `tau_ff` (an estimator needs no more, and it costs one RNEA pass fewer, see
-    /// [`TruthModel::sample_combined_at`]); with `log`, the second is the same cycle with
-    /// the two apart, as the joint log holds them.
-    pub fn measure(&mut self, time: f64, external: &ArmWrench, log: bool) -> (JointSample, Option<JointSample>) {
+    /// controller's feed-forward and gravity compensation. [`JointArm::sample`] then carries
+    /// their sum in `tau_ff` (an estimator needs no more, and it costs one RNEA pass fewer,
+    /// see [`TruthModel::sample_combined_at`]); with `log`, [`JointArm::logged`] is the same
+    /// cycle with the two apart, as the joint log holds them.
+    pub fn measure(&mut self, time: f64, external: &ArmWrench, log: bool) {
         if !self.kin_valid {
             self.kin.update(&self.chain, &self.state.q);
             self.kin_valid = true;
         }
         let (combined, split) = self.truth.sample_combined_at(time, &self.state, external, &self.kin.frames, &self.kin.jacobian, log);
-        self.sample = split.unwrap_or(combined);
-        (combined, split)
+        self.sample = combined;
+        self.logged = split;
+    }
+
+    /// The last logged sample, with feed-forward and gravity compensation apart, when the
+    /// last [`JointArm::measure`] asked for one.
+    pub fn logged(&self) -> Option<&JointSample> {
+        self.logged.as_ref()
     }
 }
 

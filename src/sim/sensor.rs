@@ -32,7 +32,7 @@ pub struct ForceInput<'a> {
     /// the controller's feed-forward and gravity compensation together (`tau_grav` is
     /// zero): estimation uses only their sum (eq. 10.7, 10.12), and the simulator spares a
     /// pass of inverse dynamics. The joint log has them apart.
-    pub joints: Option<JointSample>,
+    pub joints: Option<&'a JointSample>,
     /// The joint model's kinematic chain and its TCP Jacobian at the sample's angles, when
     /// the simulator has them at hand: an estimator on the same chain need not compute
     /// the Jacobian again.
