@@ -1,7 +1,9 @@
 //! Execution speed (issue 4): one supervision step (desired state, tolerance tube,
 //! transition evaluation) of the Insert and Transfer nets; the whole example plan on the
-//! simulator (target: at least 1000x faster than real time on one core); and runs of 10, 20
-//! and 40 back-and-forth transfers, to show the cost is linear in simulated time.
+//! simulator (target: at least 1000x faster than real time on one core), in free joints with
+//! the ideal F/T sensor and as `skillc run` does it by default (the built-in cell's joint
+//! models, forces estimated from the motor torques); and runs of 10, 20 and 40
+//! back-and-forth transfers, to show the cost is linear in simulated time.
 //! Figures: BENCHMARKS.md, section "Execution".
 
 use std::hint::black_box;
@@ -10,6 +12,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 
 use skillc::interp::{self, supervise::StepInput, CompiledPart, NoTrace, RunOptions};
 use skillc::program::{ArmProgram, ParametrizedSkill, Program, SkillRef};
+use skillc::controller::{Controller, UnitId};
+use skillc::sim::estimated::{nominal_calibration, EstimatedForce};
 use skillc::sim::{Scene, SimConfig, Simulator};
 
 const PLAN: &str = include_str!("../examples/plc_io_module/plan.xml");
@@ -66,9 +70,36 @@ fn simulate(p: &Program, scene: &Scene) -> f64 {
     rep.total_time
 }
 
+/// The example as `skillc run` runs it by default: the built-in cell's arms with their
+/// joint models (IK, the real arm's motor torques), every arm's force estimated from its
+/// motor torques with the cell's calibration (or the nominal one) and the default 2-cycle
+/// filter. Linking is not included.
+fn simulate_estimated(p: &Program, scene: &Scene, cell: &skillc::cell::Cell) -> f64 {
+    let mut config = SimConfig { arms: interp::sim_arms(p), ..SimConfig::default() }.with_scene(scene);
+    config.joints = SimConfig::joints_of(cell).into_iter().filter(|j| config.arms.iter().any(|a| a.name == j.unit)).collect();
+    let mut sim = Simulator::new(config, scene).expect("simulator");
+    for i in 0..sim.units().len() {
+        let unit = UnitId(i);
+        let joints = sim.joint_arm(unit).expect("the built-in arms have joint models");
+        let (model, base) = (joints.config().model.clone(), joints.config().base);
+        let name = joints.config().unit.clone();
+        let calibration = cell
+            .arm(&name)
+            .and_then(|a| a.calibration.as_ref())
+            .and_then(|c| c.to_calibration())
+            .unwrap_or_else(|| nominal_calibration(&model));
+        let estimator = calibration.estimator(&model).expect("estimator");
+        sim.set_force_source(unit, Box::new(EstimatedForce::new(estimator, &base, 2))).expect("force source");
+    }
+    let rep = interp::run(p, &mut sim, &RunOptions::default(), &mut NoTrace).expect("run");
+    assert_eq!(rep.outcome, interp::RunOutcome::Success);
+    rep.total_time
+}
+
 fn whole_example(c: &mut Criterion) {
     let p = example();
     let scene = Scene::parse(SCENE).expect("scene");
+    let cell = skillc::cell::Cell::default_dual_arm();
     let simulated = simulate(&p, &scene);
     let mut g = c.benchmark_group("example_run");
     g.sample_size(20);
@@ -76,6 +107,9 @@ fn whole_example(c: &mut Criterion) {
     // real-time factor.
     g.throughput(Throughput::Elements((simulated * 1000.0) as u64));
     g.bench_function("plc_io_module", |b| b.iter(|| simulate(black_box(&p), &scene)));
+    let simulated = simulate_estimated(&p, &scene, &cell);
+    g.throughput(Throughput::Elements((simulated * 1000.0) as u64));
+    g.bench_function("plc_io_module_estimated", |b| b.iter(|| simulate_estimated(black_box(&p), &scene, &cell)));
     g.finish();
 }
 

@@ -1049,3 +1049,105 @@ fn estimated_forces_see_a_contact_and_need_a_joint_model() {
     let e = plain.set_force_source(UnitId(0), Box::new(EstimatedForce::new(est, &base, 1)));
     assert!(matches!(e, Err(SimError::NoJointModel { .. })), "{e:?}");
 }
+
+// ---------------------------------------------------------------- reuse while at rest
+
+/// A moving state near the Panda's ready pose.
+fn moving_state() -> crate::estimate::truth::JointState {
+    let q = crate::estimate::report::ready_pose();
+    let dq = crate::kinematics::JointVector::from_fn(|i, _| 0.05 * (i as f64 + 1.0) - 0.2);
+    let ddq = crate::kinematics::JointVector::from_fn(|i, _| 0.3 - 0.1 * i as f64);
+    crate::estimate::truth::JointState { q, dq, ddq }
+}
+
+#[test]
+fn a_repeated_sample_reuses_exactly_what_a_fresh_computation_gives() {
+    use crate::estimate::truth::{JointState, TruthModel};
+    let moving = moving_state();
+    let rest = JointState { q: moving.q, ..JointState::default() };
+    let f = crate::kinematics::Wrench::new(1.0, -2.0, 5.0, 0.1, 0.0, -0.05);
+    for s in [moving, rest] {
+        // Three samples of the same state (the second and third reuse the first's torques)
+        // against the same state with another one in between (all computed afresh): the
+        // noise stream is the same, so the third samples must agree to the bit.
+        let mut a = TruthModel::panda(5).with_noise_seed(9);
+        let mut b = TruthModel::panda(5).with_noise_seed(9);
+        let a3 = [a.sample(0.0, &s, &f), a.sample(0.004, &s, &f), a.sample(0.008, &s, &f)];
+        let other = JointState { q: s.q.map(|v| v + 0.01), ..s };
+        let b3 = [b.sample(0.0, &s, &f), b.sample(0.004, &other, &f), b.sample(0.008, &s, &f)];
+        assert_eq!(a3[2], b3[2]);
+        assert_eq!(a3[0].tau_ff, a3[1].tau_ff);
+        // Only the noise differs between resting cycles.
+        assert!(a3[0].tau_mot != a3[1].tau_mot);
+        assert!((a3[0].tau_mot - a3[1].tau_mot).amax() < 0.2);
+        // A changed contact is no rest.
+        let g = crate::kinematics::Wrench::new(1.0, -2.0, 6.0, 0.1, 0.0, -0.05);
+        let c = a.sample(0.012, &s, &g);
+        let mut fresh = TruthModel::panda(5).with_noise_seed(9);
+        for _ in 0..3 {
+            fresh.sample(0.0, &other, &f);
+        }
+        assert_eq!(fresh.sample(0.012, &s, &g), c);
+    }
+}
+
+#[test]
+fn the_estimator_sample_sums_feed_forward_and_gravity_with_the_same_noise() {
+    use crate::estimate::truth::TruthModel;
+    let s = moving_state();
+    let f = crate::kinematics::Wrench::new(0.0, 3.0, -4.0, 0.0, 0.2, 0.0);
+    let chain = crate::kinematics::ArmModel::panda().chain();
+    let frames = chain.joint_frames(&s.q);
+    let j = chain.jacobian(&s.q);
+    let mut a = TruthModel::panda(3).with_noise_seed(4);
+    let mut b = TruthModel::panda(3).with_noise_seed(4);
+    let (combined, apart) = a.sample_combined_at(1.0, &s, &f, &frames, &j, true);
+    let apart = apart.expect("asked for the torques apart");
+    // Apart: exactly what the plain sample gives.
+    assert_eq!(apart, b.sample(1.0, &s, &f));
+    assert_eq!(combined.tau_mot, apart.tau_mot);
+    assert_eq!(combined.tau_grav, crate::kinematics::JointVector::zeros());
+    let sum = apart.tau_ff + apart.tau_grav;
+    assert!((combined.tau_ff - sum).amax() < 1e-12, "{} vs {}", combined.tau_ff, sum);
+    // The controller's gravity torques of the Panda near its ready pose are tens of N m:
+    // the sum is no zero vector that would pass trivially.
+    assert!(sum.amax() > 5.0, "{sum}");
+    // Without the log, no second sample; the residual the estimator sees is the same.
+    let (alone, none) = a.sample_combined_at(1.004, &s, &f, &frames, &j, false);
+    assert!(none.is_none());
+    assert!((alone.tau_tilde() - (alone.tau_mot - sum)).amax() < 1e-12);
+}
+
+#[test]
+fn a_resting_arm_is_estimated_through_the_gain_as_the_estimator_estimates() {
+    use crate::estimate::truth::{JointState, TruthModel};
+    let model = crate::kinematics::ArmModel::panda();
+    let est = estimated::nominal_calibration(&model).estimator(&model).unwrap_or_else(|e| panic!("{e:?}"));
+    let base = [100.0, -50.0, 0.0, 0.0, 0.0, 30.0];
+    let mut source = EstimatedForce::new(est, &base, 1);
+    let rot = controller::pose_to_iso(&base).rotation;
+    let mut truth = TruthModel::panda(8).with_noise_seed(2);
+    let rest = JointState { q: crate::estimate::report::ready_pose(), ..JointState::default() };
+    let chain = model.chain();
+    let j = chain.jacobian(&rest.q);
+    let mut readings = Vec::new();
+    for k in 0..20 {
+        // A contact that changes while the arm stays: the residual changes every cycle.
+        let f = crate::kinematics::Wrench::new(0.5 * k as f64, 0.0, -3.0, 0.0, 0.0, 0.0);
+        let s = truth.sample(k as f64 * 0.004, &rest, &f);
+        // Every other cycle without the Jacobian: the source computes it itself.
+        let given = (k % 2 == 0).then_some((&chain, &j));
+        let input = ForceInput { time: 0.0, unit: UnitId(0), tcp: Isometry3::identity(), velocity: [0.0; 3], contact: [0.0; 6], joints: Some(&s), jacobian: given };
+        let got = source.measure(&input).expect("estimate");
+        let e = est.estimate(&s).expect("estimate");
+        let want = rot * Vector3::new(e[0], e[1], e[2]);
+        let err = (Vector3::new(got[0], got[1], got[2]) + want).norm();
+        assert!(err < 1e-9, "cycle {k}: {got:?} against {want}");
+        readings.push(Vector3::new(got[0], got[1], got[2]));
+    }
+    // The reading follows the contact, 9.5 N more along the arm's x over the run (the
+    // uncalibrated estimate sees most of it): no reading was held from a cached cycle.
+    assert!(source.failures() == 0 && source.estimates() == 20);
+    let change = (readings[19] - readings[0]).norm();
+    assert!(change > 6.0 && change < 12.0, "{change}");
+}
