@@ -6,7 +6,7 @@
 //! Coulomb level (thesis 14 names both as what the simple model of eq. 10.10 misses).
 //! All randomness comes from one seed.
 
-use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Point3, Rotation3, Translation3, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
@@ -170,29 +170,23 @@ impl TruthModel {
     /// external wrench `f_ext` at the TCP (base coordinates), with the controller's
     /// feed-forward and gravity compensation from its model.
     pub fn sample(&mut self, time: f64, state: &JointState, f_ext: &Wrench) -> JointSample {
-        let base = match self.resting(state, f_ext, true, false) {
-            Some(last) => last,
-            None => {
-                let frames = self.chain.joint_frames(&state.q);
-                let tcp = self.chain.tcp_pose(&frames);
-                let j = jacobian_at(&frames, &tcp.translation.vector, DOF);
-                self.noiseless(state, f_ext, &frames, &j, true, false)
-            }
-        };
-        let tau_mot = self.noise(&base);
-        split_sample(time, &base, tau_mot)
+        if !self.resting(state, f_ext, true, false) {
+            let frames = self.chain.joint_frames(&state.q);
+            let tcp = self.chain.tcp_pose(&frames);
+            let j = jacobian_at(&frames, &tcp.translation.vector, DOF);
+            self.noiseless(state, f_ext, &frames, &j, true, false);
+        }
+        self.split_sample(time)
     }
 
     /// [`TruthModel::sample`] for a caller that has the joint frames
     /// ([`Chain::joint_frames`]) and the TCP Jacobian of `state.q` on this model's chain
     /// already, e.g. from inverse kinematics: the same sample without computing them again.
     pub fn sample_at(&mut self, time: f64, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian) -> JointSample {
-        let base = match self.resting(state, f_ext, true, false) {
-            Some(last) => last,
-            None => self.noiseless(state, f_ext, frames, jacobian, true, false),
-        };
-        let tau_mot = self.noise(&base);
-        split_sample(time, &base, tau_mot)
+        if !self.resting(state, f_ext, true, false) {
+            self.noiseless(state, f_ext, frames, jacobian, true, false);
+        }
+        self.split_sample(time)
     }
 
     /// One cycle for an estimator, which uses the controller's torques only as the sum
@@ -210,26 +204,18 @@ impl TruthModel {
         jacobian: &Jacobian,
         split: bool,
     ) -> (JointSample, Option<JointSample>) {
-        let base = match self.resting(state, f_ext, split, true) {
-            Some(last) => last,
-            None => self.noiseless(state, f_ext, frames, jacobian, split, true),
-        };
-        let tau_mot = self.noise(&base);
-        let combined = JointSample {
-            time,
-            q: base.state.q,
-            dq: base.state.dq,
-            tau_mot,
-            tau_ff: base.combined.unwrap_or_default(),
-            tau_grav: JointVector::zeros(),
-        };
-        (combined, split.then(|| split_sample(time, &base, tau_mot)))
+        if !self.resting(state, f_ext, split, true) {
+            self.noiseless(state, f_ext, frames, jacobian, split, true);
+        }
+        let apart = self.split_sample(time);
+        let combined = JointSample { tau_ff: self.last.as_ref().and_then(|l| l.combined).unwrap_or_default(), tau_grav: JointVector::zeros(), ..apart };
+        (combined, split.then_some(apart))
     }
 
     /// The last sample's noise-free part when it holds for these inputs (they are exactly
     /// the same, and so is the friction, whose fields are public) and has the parts asked for.
-    fn resting(&self, state: &JointState, f_ext: &Wrench, split: bool, combined: bool) -> Option<Noiseless> {
-        self.last.filter(|l| {
+    fn resting(&self, state: &JointState, f_ext: &Wrench, split: bool, combined: bool) -> bool {
+        self.last.as_ref().is_some_and(|l| {
             l.state == *state
                 && l.f_ext == *f_ext
                 && l.friction == self.friction
@@ -242,7 +228,7 @@ impl TruthModel {
     /// contact through `J^T`, friction, and the controller's torques from its model, apart
     /// (dynamics and gravity, as the controller computes them) and/or as one sum. The
     /// passes share the link transforms and the outward motion.
-    fn noiseless(&mut self, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian, split: bool, combined: bool) -> Noiseless {
+    fn noiseless(&mut self, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian, split: bool, combined: bool) {
         let zero = JointVector::zeros();
         let g = Vector3::new(0.0, 0.0, -GRAVITY);
         let geometry = LinkGeometry::new(frames);
@@ -259,25 +245,25 @@ impl TruthModel {
         let combined = combined.then(|| rnea_inward(&self.model_links, &self.model_inertia, &geometry, &moving, &dv));
         let load = rigid_true + tau_ext;
         let tau = JointVector::from_fn(|i, _| load[i] + self.friction[i].torque(state.dq[i], load[i]));
-        let n = Noiseless { state: *state, f_ext: *f_ext, friction: self.friction, tau, split, combined };
-        self.last = Some(n);
-        n
+        self.last = Some(Noiseless { state: *state, f_ext: *f_ext, friction: self.friction, tau, split, combined });
     }
 
-    /// Motor torques: a noise-free part with fresh measurement noise.
-    fn noise(&mut self, base: &Noiseless) -> JointVector {
+    /// The last noise-free part with fresh measurement noise, feed-forward and gravity
+    /// compensation apart (zero where they were not computed).
+    fn split_sample(&mut self, time: f64) -> JointSample {
+        let Some(base) = self.last.as_ref() else {
+            // Every caller computes the noise-free part first.
+            return JointSample { time, q: JointVector::zeros(), dq: JointVector::zeros(), tau_mot: JointVector::zeros(), tau_ff: JointVector::zeros(), tau_grav: JointVector::zeros() };
+        };
         let noise = Normal::new(0.0, 1.0).ok();
-        JointVector::from_fn(|i, _| {
-            let n = noise.map_or(0.0, |d| d.sample(&mut self.rng)) * self.noise_std[i];
+        let rng = &mut self.rng;
+        let tau_mot = JointVector::from_fn(|i, _| {
+            let n = noise.map_or(0.0, |d| d.sample(rng)) * self.noise_std[i];
             base.tau[i] + n
-        })
+        });
+        let (tau_ff, tau_grav) = base.split.unwrap_or_default();
+        JointSample { time, q: base.state.q, dq: base.state.dq, tau_mot, tau_ff, tau_grav }
     }
-}
-
-/// A logged sample with feed-forward and gravity compensation apart.
-fn split_sample(time: f64, base: &Noiseless, tau_mot: JointVector) -> JointSample {
-    let (tau_ff, tau_grav) = base.split.unwrap_or_default();
-    JointSample { time, q: base.state.q, dq: base.state.dq, tau_mot, tau_ff, tau_grav }
 }
 
 /// The links' mass properties with the tool rigidly added to link 7 (in frame 7).
@@ -326,14 +312,21 @@ struct LinkGeometry {
 
 impl LinkGeometry {
     fn new(frames: &[Pose; DOF]) -> LinkGeometry {
-        let mut prev = Pose::identity();
         let mut local = [Pose::identity(); DOF];
         let mut rt = [Rotation3::identity(); DOF];
+        let mut rp = Matrix3::identity();
+        let mut pp = Vector3::zeros();
         for i in 0..DOF {
-            let t = prev.inverse() * frames[i];
-            local[i] = t;
-            rt[i] = t.rotation.inverse();
-            prev = frames[i];
+            // `prev^-1 * frame_i` written out: `R_prev^T R_i` and `R_prev^T (p_i - p_prev)`.
+            let ri = frames[i].rotation.matrix();
+            let pi = frames[i].translation.vector;
+            let rl = Matrix3::from_fn(|r, c| rp[(0, r)] * ri[(0, c)] + rp[(1, r)] * ri[(1, c)] + rp[(2, r)] * ri[(2, c)]);
+            let d = pi - pp;
+            let p = Vector3::from_fn(|r, _| rp[(0, r)] * d[0] + rp[(1, r)] * d[1] + rp[(2, r)] * d[2]);
+            local[i] = Pose::from_parts(Translation3::from(p), Rotation3::from_matrix_unchecked(rl));
+            rt[i] = Rotation3::from_matrix_unchecked(rl.transpose());
+            rp = *ri;
+            pp = pi;
         }
         LinkGeometry { local, rt }
     }
