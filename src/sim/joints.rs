@@ -192,7 +192,9 @@ fn solve_from(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVec
 fn damped_gram(j: &Jacobian) -> Matrix6<f64> {
     // Sum of the columns' outer products, lower triangle, in a plain array.
     let mut a = [[0.0f64; 6]; 6];
-    for col in j.column_iter() {
+    // Column-major storage: `cols[k]` is column k. Constant bounds, so the loops unroll.
+    let cols: &[[f64; 6]; DOF] = &j.data.0;
+    for col in cols {
         for r in 0..6 {
             for c in 0..=r {
                 a[r][c] += col[r] * col[c];
