@@ -190,18 +190,19 @@ fn solve_from(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVec
 /// `J J^T + lambda^2 I`, written out for the symmetric 6x6 result: half the products of
 /// a general matrix product, and no call into one.
 fn damped_gram(j: &Jacobian) -> Matrix6<f64> {
-    // Sum of the columns' outer products, lower triangle, in a plain array.
-    let mut a = [[0.0f64; 6]; 6];
-    // Column-major storage: `cols[k]` is column k. Constant bounds, so the loops unroll.
-    let cols: &[[f64; 6]; DOF] = &j.data.0;
-    for col in cols {
-        for r in 0..6 {
-            for c in 0..=r {
-                a[r][c] += col[r] * col[c];
+    let mut a = Matrix6::zeros();
+    for r in 0..6 {
+        for c in 0..=r {
+            let mut sum = 0.0;
+            for k in 0..DOF {
+                sum += j[(r, k)] * j[(c, k)];
             }
+            a[(r, c)] = sum;
+            a[(c, r)] = sum;
         }
+        a[(r, r)] += DAMPING;
     }
-    Matrix6::from_fn(|r, c| if r == c { a[r][r] + DAMPING } else if c < r { a[r][c] } else { a[c][r] })
+    a
 }
 
 /// `J^T (J J^T + lambda^2 I)^-1 e`.
