@@ -31,19 +31,22 @@ pub struct EstimatedForce {
     filled: usize,
     estimates: u64,
     failures: u64,
-    /// Angles of the last estimate, and the estimate's gain at them once the arm stayed.
-    last_q: Option<JointVector>,
+    /// Angles and speeds of the last estimate, and the estimate's gain at them once the
+    /// arm stayed.
+    last_q: Option<(JointVector, JointVector)>,
     gain: Option<Gain>,
 }
 
-/// The estimate as a linear map of the residual torque at one configuration,
-/// `f = K(q) tau_bar` (eq. 10.9: `K = R_F J (J^T R_F J + R_e)^-1`), taken from the
-/// estimator itself column by column. An arm at rest keeps its angles exactly, so the map
-/// holds every cycle and only the residual (noise, friction compensation) changes: one
-/// 6x7 product instead of two factorizations.
+/// The estimate as a linear map of the residual torque at one configuration and joint
+/// speed, `f = K(q, dq) tau_bar` (eq. 10.9: `K = R_F J (J^T R_F J + R_e)^-1`, with
+/// `R_e` depending on the speeds when the estimator has a speed term), taken from the
+/// estimator itself column by column. An arm at rest keeps its angles exactly (and its
+/// speeds at zero), so the map holds every cycle and only the residual (noise, friction
+/// compensation) changes: one 6x7 product instead of two factorizations.
 #[derive(Debug, Clone, Copy)]
 struct Gain {
     q: JointVector,
+    dq: JointVector,
     /// `None` when the estimate at `q` is no linear map (an error, or a check failed):
     /// every cycle then goes through the estimator.
     k: Option<SMatrix<f64, 6, DOF>>,
@@ -99,8 +102,8 @@ impl EstimatedForce {
             }
         }
         let tau_bar = self.estimator.residual(s);
-        if let Some(Gain { q, k: Some(k) }) = &self.gain {
-            if *q == s.q {
+        if let Some(Gain { q, dq, k: Some(k) }) = &self.gain {
+            if *q == s.q && *dq == s.dq {
                 let f = k * tau_bar;
                 return if f.iter().all(|x| x.is_finite()) { Ok(f) } else { Err(EstimateError::DegenerateWeights { location: Span::default() }) };
             }
@@ -109,22 +112,22 @@ impl EstimatedForce {
             Some((chain, j)) if chain == self.estimator.chain() => *j,
             _ => self.estimator.chain().jacobian(&s.q),
         };
-        let f = self.estimator.estimate_with_jacobian(&j, &tau_bar);
-        let stayed = self.last_q == Some(s.q) && self.gain.is_none_or(|g| g.q != s.q);
+        let f = self.estimator.estimate_with_jacobian_at(&j, &tau_bar, &s.dq);
+        let stayed = self.last_q == Some((s.q, s.dq)) && self.gain.is_none_or(|g| g.q != s.q || g.dq != s.dq);
         if stayed {
-            self.gain = Some(Gain { q: s.q, k: self.gain_at(&j, &tau_bar, &f) });
+            self.gain = Some(Gain { q: s.q, dq: s.dq, k: self.gain_at(&j, &s.dq, &tau_bar, &f) });
         }
-        self.last_q = Some(s.q);
+        self.last_q = Some((s.q, s.dq));
         f
     }
 
-    /// The estimator's map at Jacobian `j` from its response to each unit residual,
-    /// accepted only when it reproduces the estimator's result `f` for `tau_bar`.
-    fn gain_at(&self, j: &Jacobian, tau_bar: &JointVector, f: &Result<ArmWrench, EstimateError>) -> Option<SMatrix<f64, 6, DOF>> {
+    /// The estimator's map at Jacobian `j` and speeds `dq` from its response to each unit
+    /// residual, accepted only when it reproduces the estimator's result `f` for `tau_bar`.
+    fn gain_at(&self, j: &Jacobian, dq: &JointVector, tau_bar: &JointVector, f: &Result<ArmWrench, EstimateError>) -> Option<SMatrix<f64, 6, DOF>> {
         let f = f.as_ref().ok()?;
         let mut k = SMatrix::<f64, 6, DOF>::zeros();
         for c in 0..DOF {
-            let column = self.estimator.estimate_with_jacobian(j, &JointVector::from_fn(|i, _| if i == c { 1.0 } else { 0.0 })).ok()?;
+            let column = self.estimator.estimate_with_jacobian_at(j, &JointVector::from_fn(|i, _| if i == c { 1.0 } else { 0.0 }), dq).ok()?;
             k.set_column(c, &column);
         }
         let err = (k * tau_bar - f).norm();

@@ -1120,34 +1120,45 @@ fn the_estimator_sample_sums_feed_forward_and_gravity_with_the_same_noise() {
 
 #[test]
 fn a_resting_arm_is_estimated_through_the_gain_as_the_estimator_estimates() {
+    use crate::estimate::estimator::{Method, SpeedProfile, SpeedWeights};
     use crate::estimate::truth::{JointState, TruthModel};
     let model = crate::kinematics::ArmModel::panda();
-    let est = estimated::nominal_calibration(&model).estimator(&model).unwrap_or_else(|e| panic!("{e:?}"));
-    let base = [100.0, -50.0, 0.0, 0.0, 0.0, 30.0];
-    let mut source = EstimatedForce::new(est, &base, 1);
-    let rot = controller::pose_to_iso(&base).rotation;
-    let mut truth = TruthModel::panda(8).with_noise_seed(2);
-    let rest = JointState { q: crate::estimate::report::ready_pose(), ..JointState::default() };
-    let chain = model.chain();
-    let j = chain.jacobian(&rest.q);
-    let mut readings = Vec::new();
-    for k in 0..20 {
-        // A contact that changes while the arm stays: the residual changes every cycle.
-        let f = crate::kinematics::Wrench::new(0.5 * k as f64, 0.0, -3.0, 0.0, 0.0, 0.0);
-        let s = truth.sample(k as f64 * 0.004, &rest, &f);
-        // Every other cycle without the Jacobian: the source computes it itself.
-        let given = (k % 2 == 0).then_some((&chain, &j));
-        let input = ForceInput { time: 0.0, unit: UnitId(0), tcp: Isometry3::identity(), velocity: [0.0; 3], contact: [0.0; 6], joints: Some(&s), jacobian: given };
-        let got = source.measure(&input).expect("estimate");
-        let e = est.estimate(&s).expect("estimate");
-        let want = rot * Vector3::new(e[0], e[1], e[2]);
-        let err = (Vector3::new(got[0], got[1], got[2]) + want).norm();
-        assert!(err < 1e-9, "cycle {k}: {got:?} against {want}");
-        readings.push(Vector3::new(got[0], got[1], got[2]));
+    let cal = estimated::nominal_calibration(&model);
+    let plain = cal.estimator(&model).unwrap_or_else(|e| panic!("{e:?}"));
+    // An estimator whose R_e depends on the joint speeds: its gain at rest is another.
+    let speed = SpeedWeights { b: [0.5; crate::kinematics::DOF], speed: [0.03; crate::kinematics::DOF], profile: SpeedProfile::Lorentzian };
+    let with_speed = crate::estimate::Estimator::new(&model, cal.friction.clone(), Method::SpeedWeighted(cal.weights, speed)).unwrap_or_else(|e| panic!("{e:?}"));
+    for (n, est) in [plain, with_speed].into_iter().enumerate() {
+        let base = [100.0, -50.0, 0.0, 0.0, 0.0, 30.0];
+        let mut source = EstimatedForce::new(est, &base, 1);
+        let rot = controller::pose_to_iso(&base).rotation;
+        let mut truth = TruthModel::panda(8).with_noise_seed(2);
+        let rest = JointState { q: crate::estimate::report::ready_pose(), ..JointState::default() };
+        let moving = moving_state();
+        let chain = model.chain();
+        let mut readings = Vec::new();
+        for k in 0..24 {
+            // A contact that changes while the arm stays: the residual changes every
+            // cycle. The last cycles move (another gain, through the estimator again).
+            let state = if k < 20 { rest } else { moving };
+            let f = crate::kinematics::Wrench::new(0.5 * k.min(19) as f64, 0.0, -3.0, 0.0, 0.0, 0.0);
+            let s = truth.sample(k as f64 * 0.004, &state, &f);
+            let j = chain.jacobian(&state.q);
+            // Every other cycle without the Jacobian: the source computes it itself.
+            let given = (k % 2 == 0).then_some((&chain, &j));
+            let input = ForceInput { time: 0.0, unit: UnitId(0), tcp: Isometry3::identity(), velocity: [0.0; 3], contact: [0.0; 6], joints: Some(&s), jacobian: given };
+            let got = source.measure(&input).expect("estimate");
+            let e = est.estimate(&s).expect("estimate");
+            let want = rot * Vector3::new(e[0], e[1], e[2]);
+            let err = (Vector3::new(got[0], got[1], got[2]) + want).norm();
+            assert!(err < 1e-9, "cycle {k}: {got:?} against {want}");
+            readings.push(Vector3::new(got[0], got[1], got[2]));
+        }
+        // The reading follows the contact, 9.5 N more along the arm's x over the resting
+        // cycles: no reading was held. The plain uncalibrated estimate sees most of it;
+        // the large standstill variance of the speed term trusts the torques less at rest.
+        assert!(source.failures() == 0 && source.estimates() == 24);
+        let change = (readings[19] - readings[0]).norm();
+        assert!(if n == 0 { change > 6.0 && change < 12.0 } else { change > 1.0 }, "{n}: {change}");
     }
-    // The reading follows the contact, 9.5 N more along the arm's x over the run (the
-    // uncalibrated estimate sees most of it): no reading was held from a cached cycle.
-    assert!(source.failures() == 0 && source.estimates() == 20);
-    let change = (readings[19] - readings[0]).norm();
-    assert!(change > 6.0 && change < 12.0, "{change}");
 }
