@@ -23,6 +23,22 @@ fn jacobian(q: &JointVector) -> Jacobian {
     ArmModel::panda().chain().jacobian(q)
 }
 
+/// The calibration cost's analytic gradient agrees with central differences at a
+/// parameter point away from the start.
+fn assert_gradient_is_numeric(p: &Problem, what: &str) {
+    let theta: Vec<f64> = (0..p.dimension()).map(|k| 0.3 * ((k as f64) * 1.7).sin()).collect();
+    let (_, grad) = p.evaluate(&theta);
+    for k in 0..theta.len() {
+        let h = 1e-6;
+        let mut tp = theta.clone();
+        let mut tm = theta.clone();
+        tp[k] += h;
+        tm[k] -= h;
+        let numeric = (p.evaluate(&tp).0 - p.evaluate(&tm).0) / (2.0 * h);
+        assert!((numeric - grad[k]).abs() < 1e-6 * (1.0 + numeric.abs()), "{what} param {k}: {numeric} vs {}", grad[k]);
+    }
+}
+
 fn sample_at(q: JointVector, dq: JointVector, tau_mot: JointVector) -> JointSample {
     JointSample { time: 0.0, q, dq, tau_mot, tau_ff: JointVector::zeros(), tau_grav: JointVector::zeros() }
 }
@@ -211,17 +227,7 @@ fn calibration_gradient_matches_finite_differences() {
     let p = Problem::with_r_e(rows.iter().map(|r| Row::new(r.0, r.1, r.2)).collect(), [1.0, 1.0, 1.0, 0.2, 0.2, 0.2], &CalibrationOptions::default().initial, structure, fixed, 1e-3);
     let groups = if structure == RfStructure::Diagonal { 6 } else { 2 };
     assert_eq!(p.dimension(), if fixed.is_some() { DOF + groups - 1 } else { groups });
-    let theta: Vec<f64> = (0..p.dimension()).map(|k| 0.3 * ((k as f64) * 1.7).sin()).collect();
-    let (_, grad) = p.evaluate(&theta);
-    for k in 0..theta.len() {
-        let h = 1e-6;
-        let mut tp = theta.clone();
-        let mut tm = theta.clone();
-        tp[k] += h;
-        tm[k] -= h;
-        let numeric = (p.evaluate(&tp).0 - p.evaluate(&tm).0) / (2.0 * h);
-        assert!((numeric - grad[k]).abs() < 1e-6 * (1.0 + numeric.abs()), "{structure:?} param {k}: {numeric} vs {}", grad[k]);
-    }
+    assert_gradient_is_numeric(&p, &format!("{structure:?}"));
     }
 }
 
@@ -699,17 +705,7 @@ fn calibration_gradient_with_a_speed_term_matches_finite_differences() {
             let p = Problem::with_r_e(rows.iter().map(|r| Row::at(r.0, r.1, r.2, r.3)).collect(), [1.0, 1.0, 1.0, 0.2, 0.2, 0.2], &CalibrationOptions::default().initial, RfStructure::Isotropic, fixed, 1e-3).with_speed(start);
             let constant_part = if fixed.is_some() { DOF + 1 } else { 2 };
             assert_eq!(p.dimension(), constant_part + DOF + if shared_speed { 1 } else { DOF });
-            let theta: Vec<f64> = (0..p.dimension()).map(|k| 0.3 * ((k as f64) * 1.7).sin()).collect();
-            let (_, grad) = p.evaluate(&theta);
-            for k in 0..theta.len() {
-                let h = 1e-6;
-                let mut tp = theta.clone();
-                let mut tm = theta.clone();
-                tp[k] += h;
-                tm[k] -= h;
-                let numeric = (p.evaluate(&tp).0 - p.evaluate(&tm).0) / (2.0 * h);
-                assert!((numeric - grad[k]).abs() < 1e-6 * (1.0 + numeric.abs()), "{profile:?} shared {shared_speed} param {k}: {numeric} vs {}", grad[k]);
-            }
+            assert_gradient_is_numeric(&p, &format!("{profile:?} shared {shared_speed}"));
         }
     }
     // With b = 0 the speed-term cost is the constant cost.
