@@ -10,7 +10,7 @@
 //! semi-definite in every sample, with constant calibrated parameters. Near a reversal
 //! of joint i its torque is trusted less and the other joints carry the estimate.
 
-use nalgebra::{Cholesky, SMatrix, Vector6};
+use nalgebra::{Cholesky, Matrix6, SMatrix, Vector6};
 use serde::{Deserialize, Serialize};
 
 use super::{EstimateError, FrictionModel, JointSample};
@@ -240,8 +240,7 @@ impl Estimator {
     /// (which set `R_e(dq)`), with the singularity check.
     #[inline]
     pub fn estimate_with_jacobian_at(&self, j: &Jacobian, tau_bar: &JointVector, dq: &JointVector) -> Result<Wrench, EstimateError> {
-        let jjt = j * j.transpose();
-        let chol = Cholesky::new(jjt);
+        let chol = Cholesky::new(gram(j));
         let w = chol.as_ref().map_or(0.0, |c| c.l_dirty().diagonal().product());
         if !(w >= self.min_manipulability) {
             return Err(EstimateError::Singular { manipulability: w, threshold: self.min_manipulability, location: Span::default() });
@@ -298,9 +297,27 @@ impl SpeedTerm {
     }
 }
 
+/// `J J^T`, written out for the symmetric result: half the products of a general matrix
+/// product (this runs on every moving cycle of an estimated force).
+#[inline]
+fn gram(j: &Jacobian) -> Matrix6<f64> {
+    let mut a = Matrix6::zeros();
+    for r in 0..6 {
+        for c in 0..=r {
+            let mut sum = 0.0;
+            for k in 0..DOF {
+                sum += j[(r, k)] * j[(c, k)];
+            }
+            a[(r, c)] = sum;
+            a[(c, r)] = sum;
+        }
+    }
+    a
+}
+
 /// `sqrt(det(J J^T))` (Yoshikawa's manipulability); 0 when `J J^T` is singular.
 pub fn manipulability(j: &Jacobian) -> f64 {
-    Cholesky::new(j * j.transpose()).map_or(0.0, |c| c.l_dirty().diagonal().product())
+    Cholesky::new(gram(j)).map_or(0.0, |c| c.l_dirty().diagonal().product())
 }
 
 /// Eq. 10.9: `f = R_F J (J^T R_F J + R_e)^-1 tau_bar` with diagonal `R_F`, `R_e`.
@@ -338,9 +355,18 @@ pub fn woodbury(j: &Jacobian, r_f: &Vector6<f64>, r_e: &JointVector, tau_bar: &J
 #[inline]
 fn woodbury_inverted(j: &Jacobian, inv_r_f: &Vector6<f64>, inv_r_e: &JointVector, tau_bar: &JointVector) -> Result<Wrench, EstimateError> {
     let j_re_inv = SMatrix::<f64, 6, DOF>::from_fn(|r, c| j[(r, c)] * inv_r_e[c]);
-    let mut m = j_re_inv * j.transpose();
-    for i in 0..6 {
-        m[(i, i)] += inv_r_f[i];
+    let mut m = Matrix6::zeros();
+    // `J R_e^-1 J^T` is symmetric: the lower triangle's products, mirrored.
+    for r in 0..6 {
+        for c in 0..=r {
+            let mut sum = 0.0;
+            for k in 0..DOF {
+                sum += j_re_inv[(r, k)] * j[(c, k)];
+            }
+            m[(r, c)] = sum;
+            m[(c, r)] = sum;
+        }
+        m[(r, r)] += inv_r_f[r];
     }
     let chol = Cholesky::new(m).ok_or(EstimateError::DegenerateWeights { location: Span::default() })?;
     Ok(chol.solve(&(j_re_inv * tau_bar)))
