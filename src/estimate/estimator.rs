@@ -301,20 +301,18 @@ impl SpeedTerm {
 /// product (this runs on every moving cycle of an estimated force).
 #[inline]
 fn gram(j: &Jacobian) -> Matrix6<f64> {
-    // The columns as fixed-size arrays: constant indices, no bounds checks in the loops.
-    let cols = &j.data.0;
-    let mut a = [[0.0; 6]; 6];
+    let mut a = Matrix6::zeros();
     for r in 0..6 {
         for c in 0..=r {
             let mut sum = 0.0;
-            for col in cols {
-                sum += col[r] * col[c];
+            for k in 0..DOF {
+                sum += j[(r, k)] * j[(c, k)];
             }
-            a[c][r] = sum;
-            a[r][c] = sum;
+            a[(r, c)] = sum;
+            a[(c, r)] = sum;
         }
     }
-    Matrix6::from_data(nalgebra::ArrayStorage(a))
+    a
 }
 
 /// `sqrt(det(J J^T))` (Yoshikawa's manipulability); 0 when `J J^T` is singular.
@@ -357,22 +355,19 @@ pub fn woodbury(j: &Jacobian, r_f: &Vector6<f64>, r_e: &JointVector, tau_bar: &J
 #[inline]
 fn woodbury_inverted(j: &Jacobian, inv_r_f: &Vector6<f64>, inv_r_e: &JointVector, tau_bar: &JointVector) -> Result<Wrench, EstimateError> {
     let j_re_inv = SMatrix::<f64, 6, DOF>::from_fn(|r, c| j[(r, c)] * inv_r_e[c]);
-    // `J R_e^-1 J^T` is symmetric: the lower triangle's products, mirrored, over the
-    // columns as fixed-size arrays (no bounds checks).
-    let (cols, scaled) = (&j.data.0, &j_re_inv.data.0);
-    let mut a = [[0.0; 6]; 6];
+    let mut m = Matrix6::zeros();
+    // `J R_e^-1 J^T` is symmetric: the lower triangle's products, mirrored.
     for r in 0..6 {
         for c in 0..=r {
             let mut sum = 0.0;
-            for (s, col) in scaled.iter().zip(cols) {
-                sum += s[r] * col[c];
+            for k in 0..DOF {
+                sum += j_re_inv[(r, k)] * j[(c, k)];
             }
-            a[c][r] = sum;
-            a[r][c] = sum;
+            m[(r, c)] = sum;
+            m[(c, r)] = sum;
         }
-        a[r][r] += inv_r_f[r];
+        m[(r, r)] += inv_r_f[r];
     }
-    let m = Matrix6::from_data(nalgebra::ArrayStorage(a));
     let chol = Cholesky::new(m).ok_or(EstimateError::DegenerateWeights { location: Span::default() })?;
     Ok(chol.solve(&(j_re_inv * tau_bar)))
 }

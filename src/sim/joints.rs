@@ -190,21 +190,19 @@ fn solve_from(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVec
 /// `J J^T + lambda^2 I`, written out for the symmetric 6x6 result: half the products of
 /// a general matrix product, and no call into one.
 fn damped_gram(j: &Jacobian) -> Matrix6<f64> {
-    // The columns as fixed-size arrays: constant indices, no bounds checks in the loops.
-    let cols = &j.data.0;
-    let mut a = [[0.0; 6]; 6];
+    let mut a = Matrix6::zeros();
     for r in 0..6 {
         for c in 0..=r {
             let mut sum = 0.0;
-            for col in cols {
-                sum += col[r] * col[c];
+            for k in 0..DOF {
+                sum += j[(r, k)] * j[(c, k)];
             }
-            a[c][r] = sum;
-            a[r][c] = sum;
+            a[(r, c)] = sum;
+            a[(c, r)] = sum;
         }
-        a[r][r] += DAMPING;
+        a[(r, r)] += DAMPING;
     }
-    Matrix6::from_data(nalgebra::ArrayStorage(a))
+    a
 }
 
 /// `J^T (J J^T + lambda^2 I)^-1 e`.
