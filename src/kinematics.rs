@@ -340,6 +340,24 @@ impl Chain {
     }
 }
 
+/// `J J^T`, written out for the symmetric 6x6 result: half the products of a general
+/// matrix product (the estimator and the joint model's IK form it every moving cycle).
+#[inline]
+pub fn gram(j: &Jacobian) -> nalgebra::Matrix6<f64> {
+    let mut a = nalgebra::Matrix6::zeros();
+    for r in 0..6 {
+        for c in 0..=r {
+            let mut sum = 0.0;
+            for k in 0..DOF {
+                sum += j[(r, k)] * j[(c, k)];
+            }
+            a[(r, c)] = sum;
+            a[(c, r)] = sum;
+        }
+    }
+    a
+}
+
 /// The geometric Jacobian of a point `p` (base coordinates) rigidly attached to link
 /// `link` (1-based; joints after it do not move it).
 pub fn jacobian_at(frames: &[Pose; DOF], p: &Vector3<f64>, link: usize) -> Jacobian {

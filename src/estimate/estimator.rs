@@ -240,7 +240,7 @@ impl Estimator {
     /// (which set `R_e(dq)`), with the singularity check.
     #[inline]
     pub fn estimate_with_jacobian_at(&self, j: &Jacobian, tau_bar: &JointVector, dq: &JointVector) -> Result<Wrench, EstimateError> {
-        let chol = Cholesky::new(gram(j));
+        let chol = Cholesky::new(crate::kinematics::gram(j));
         let w = chol.as_ref().map_or(0.0, |c| c.l_dirty().diagonal().product());
         if !(w >= self.min_manipulability) {
             return Err(EstimateError::Singular { manipulability: w, threshold: self.min_manipulability, location: Span::default() });
@@ -297,27 +297,10 @@ impl SpeedTerm {
     }
 }
 
-/// `J J^T`, written out for the symmetric result: half the products of a general matrix
-/// product (this runs on every moving cycle of an estimated force).
-#[inline]
-fn gram(j: &Jacobian) -> Matrix6<f64> {
-    let mut a = Matrix6::zeros();
-    for r in 0..6 {
-        for c in 0..=r {
-            let mut sum = 0.0;
-            for k in 0..DOF {
-                sum += j[(r, k)] * j[(c, k)];
-            }
-            a[(r, c)] = sum;
-            a[(c, r)] = sum;
-        }
-    }
-    a
-}
 
 /// `sqrt(det(J J^T))` (Yoshikawa's manipulability); 0 when `J J^T` is singular.
 pub fn manipulability(j: &Jacobian) -> f64 {
-    Cholesky::new(gram(j)).map_or(0.0, |c| c.l_dirty().diagonal().product())
+    Cholesky::new(crate::kinematics::gram(j)).map_or(0.0, |c| c.l_dirty().diagonal().product())
 }
 
 /// Eq. 10.9: `f = R_F J (J^T R_F J + R_e)^-1 tau_bar` with diagonal `R_F`, `R_e`.

@@ -187,19 +187,10 @@ fn solve_from(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVec
     Err(IkFailure::OutOfReach { residual_mm: ep * 1e3, residual_deg: er.to_degrees() })
 }
 
-/// `J J^T + lambda^2 I`, written out for the symmetric 6x6 result: half the products of
-/// a general matrix product, and no call into one.
+/// `J J^T + lambda^2 I`.
 fn damped_gram(j: &Jacobian) -> Matrix6<f64> {
-    let mut a = Matrix6::zeros();
+    let mut a = crate::kinematics::gram(j);
     for r in 0..6 {
-        for c in 0..=r {
-            let mut sum = 0.0;
-            for k in 0..DOF {
-                sum += j[(r, k)] * j[(c, k)];
-            }
-            a[(r, c)] = sum;
-            a[(c, r)] = sum;
-        }
         a[(r, r)] += DAMPING;
     }
     a
@@ -219,15 +210,21 @@ fn clamp_to_limits(q: &mut JointVector, model: &ArmModel) {
     }
 }
 
-/// Null-space step towards the mid configuration, weighted by each joint's range so
-/// that every joint counts by how close it is to its limits.
-fn null_space_step(j: &Jacobian, q: &JointVector, model: &ArmModel, amount: f64) -> JointVector {
+/// Gradient towards the mid configuration, weighted by each joint's range so that every
+/// joint counts by how close it is to its limits.
+fn limit_gradient(q: &JointVector, model: &ArmModel) -> JointVector {
     let mid = model.mid_configuration();
-    let grad = JointVector::from_fn(|i, _| {
+    JointVector::from_fn(|i, _| {
         let [lo, hi] = model.limits[i];
         let range = (hi - lo).max(1e-6);
         (mid[i] - q[i]) / (range * range) * 4.0
-    });
+    })
+}
+
+/// Null-space step towards the mid configuration, weighted by each joint's range so
+/// that every joint counts by how close it is to its limits.
+fn null_space_step(j: &Jacobian, q: &JointVector, model: &ArmModel, amount: f64) -> JointVector {
+    let grad = limit_gradient(q, model);
     let a = damped_gram(j);
     let proj = match a.cholesky() {
         Some(c) => grad - j.transpose() * c.solve(&(j * grad)),
@@ -241,12 +238,7 @@ fn null_space_step(j: &Jacobian, q: &JointVector, model: &ArmModel, amount: f64)
 /// one Cholesky factorization for the two. `None` when `J J^T + lambda^2 I` cannot be
 /// factorized (not finite).
 fn first_step(j: &Jacobian, q: &JointVector, e: &Vector6<f64>, model: &ArmModel, amount: f64) -> Option<JointVector> {
-    let mid = model.mid_configuration();
-    let grad = JointVector::from_fn(|i, _| {
-        let [lo, hi] = model.limits[i];
-        let range = (hi - lo).max(1e-6);
-        (mid[i] - q[i]) / (range * range) * 4.0
-    });
+    let grad = limit_gradient(q, model);
     let a = damped_gram(j);
     let c = a.cholesky()?;
     let null = (grad - j.transpose() * c.solve(&(j * grad))) * amount;
