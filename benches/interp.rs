@@ -16,16 +16,11 @@ use skillc::controller::{Controller, UnitId};
 use skillc::sim::estimated::{nominal_calibration, EstimatedForce};
 use skillc::sim::{Scene, SimConfig, Simulator};
 
-const PLAN: &str = include_str!("../examples/plc_io_module/plan.xml");
-const SCENE: &str = include_str!("../examples/plc_io_module/scene.toml");
+#[path = "common/example.rs"]
+mod common;
+use common::example;
 
-fn example() -> Program {
-    let lib = skillc::library::Library::with_stdlib().compile();
-    let templates: Vec<_> = lib.skills.iter().filter_map(|s| s.template.clone()).collect();
-    let plan = skillc::plan::read(PLAN).expect("example plan reads");
-    let linked = skillc::link::link(&plan, &skillc::cell::Cell::default_dual_arm(), &templates, &Default::default());
-    linked.program.expect("example plan links")
-}
+const SCENE: &str = include_str!("../examples/plc_io_module/scene.toml");
 
 fn find<'p>(p: &'p Program, template: &str, number: u32) -> &'p ParametrizedSkill {
     p.arms.iter().flat_map(|a| &a.skills).find(|s| s.template == template && s.number == number && !s.inserted).expect("skill in the example")

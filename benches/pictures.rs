@@ -9,19 +9,13 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use skillc::dims::Dim;
 use skillc::graph;
 use skillc::plot::{self, PlotOptions};
-use skillc::program::Program;
 use skillc::report::{self, ReportInput};
 
-const PLAN: &str = include_str!("../examples/plc_io_module/plan.xml");
-const TRACE: &str = include_str!("../tests/fixtures/pictures/plc_io_module.trace.csv");
+#[path = "common/example.rs"]
+mod common;
+use common::example;
 
-fn example() -> Program {
-    let lib = skillc::library::Library::with_stdlib().compile();
-    let templates: Vec<_> = lib.skills.iter().filter_map(|s| s.template.clone()).collect();
-    let plan = skillc::plan::read(PLAN).expect("example plan reads");
-    let linked = skillc::link::link(&plan, &skillc::cell::Cell::default_dual_arm(), &templates, &Default::default());
-    linked.program.expect("example plan links")
-}
+const TRACE: &str = include_str!("../tests/fixtures/pictures/plc_io_module.trace.csv");
 
 fn bench(c: &mut Criterion) {
     let lib = skillc::library::Library::with_stdlib().compile();
