@@ -91,6 +91,17 @@ impl CNode {
     /// whatever values the parametrization put on S_F (thresholds live there).
     #[inline]
     pub fn desired(&self, cur: &[f64; NDIMS], desired: &mut [f64; NDIMS], tol: &mut [f64; NDIMS]) {
+        let (s, h) = self.progress(cur);
+        self.fill_desired(h, desired);
+        for k in 0..NDIMS {
+            tol[k] = self.tolerance(k, s);
+        }
+    }
+
+    /// The normalized interpolation point `s` at `cur` and its shaped value `h` (see
+    /// [`CNode::desired`]).
+    #[inline]
+    fn progress(&self, cur: &[f64; NDIMS]) -> (f64, f64) {
         let s = match self.d {
             Some(d) => (diff(d, cur[d], self.si[d]) / self.delta[d]).clamp(0.0, 1.0),
             None => 0.0,
@@ -100,14 +111,25 @@ impl CNode {
             Interpolation::Polynomial => s * s * (3.0 - 2.0 * s),
             Interpolation::Spline => s * s * s * (s * (6.0 * s - 15.0) + 10.0),
         };
+        (s, h)
+    }
+
+    /// The desired state at shaped progress `h`.
+    #[inline]
+    fn fill_desired(&self, h: f64, desired: &mut [f64; NDIMS]) {
         for k in 0..NDIMS {
             desired[k] = match self.types[k] {
                 NodeType::Zero => 0.0,
                 NodeType::Constant => self.si[k],
                 _ => self.si[k] + h * self.delta[k],
             };
-            tol[k] = self.ri[k] + s * self.rdelta[k];
         }
+    }
+
+    /// The tolerance of dimension `k` (below [`NDIMS`]) at progress `s`.
+    #[inline]
+    fn tolerance(&self, k: usize, s: f64) -> f64 {
+        self.ri[k] + s * self.rdelta[k]
     }
 }
 
@@ -295,14 +317,17 @@ impl CompiledPart {
         let mut out = StepOutput { desired: *cur, deviation: 0, fired: None, exhausted: None };
         let Some(st) = self.states.get(state) else { return out };
         if let Some(node) = st.node.and_then(|n| self.nodes.get(n)) {
-            let mut tol = [0.0; NDIMS];
-            node.desired(cur, &mut out.desired, &mut tol);
-            let mut checked = node.checked;
+            let (s, h) = node.progress(cur);
+            node.fill_desired(h, &mut out.desired);
+            // Only the checked dimensions (a few of the twelve) need a tolerance and a test.
+            let mut checked = node.checked & ((1 << NDIMS) - 1);
             if !input.wrench_valid {
                 checked &= !WRENCH_MASK;
             }
-            for k in 0..NDIMS {
-                if checked & (1 << k) != 0 && diff(k, cur[k], out.desired[k]).abs() > tol[k] {
+            while checked != 0 {
+                let k = checked.trailing_zeros() as usize;
+                checked &= checked - 1;
+                if diff(k, cur[k], out.desired[k]).abs() > node.tolerance(k, s) {
                     out.deviation |= 1 << k;
                 }
             }
