@@ -44,12 +44,12 @@ pub use trace::{Cause, Fired, NoTrace, Recorder, TraceRow, TraceSink};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{iso_to_pose, pose_to_iso, CommandId, Controller, ControllerEvent, MotionOutcome, OffsetFrame, Pose, RobotCommand, Setpoint, UnitId};
+use crate::controller::{iso_to_pose, pose_to_iso, CommandId, Controller, ControllerEvent, MotionOutcome, OffsetFrame, Pose, RobotCommand, Sample, Setpoint, UnitId};
 use crate::ir::{Command, ControlMode, StateKind, TransitionKind};
 use crate::plan::Matrix;
 use crate::program::{NetState, Program};
 use crate::span::Span;
-use supervise::StepInput;
+use supervise::{StepInput, StepOutput};
 
 /// Settings of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -420,6 +420,23 @@ pub fn run<C: Controller>(program: &Program, controller: &mut C, options: &RunOp
     Interpreter::new(program, options.clone()).run(controller, trace)
 }
 
+/// The trace row of arm `arm` at `(skill, part, state)` in a cycle with this sample and step.
+#[inline]
+fn trace_row(time: f64, arm: usize, at: (usize, usize, usize), sample: &Sample, out: &StepOutput, fired: Option<Fired>) -> TraceRow {
+    TraceRow {
+        time,
+        arm,
+        skill: at.0,
+        part: at.1,
+        state: at.2,
+        current: sample.state,
+        desired: out.desired,
+        deviation: out.deviation,
+        wrench_valid: sample.wrench_valid,
+        fired,
+    }
+}
+
 struct Engine<'a, 'p, C: Controller> {
     it: &'a Interpreter<'p>,
     ctl: &'a mut C,
@@ -428,6 +445,8 @@ struct Engine<'a, 'p, C: Controller> {
     errors: Vec<InterpError>,
     stop: bool,
     trace: &'a mut dyn TraceSink,
+    /// The sink keeps rows ([`TraceSink::wants_rows`]); otherwise none are built.
+    rows: bool,
 }
 
 impl<'p> Interpreter<'p> {
@@ -466,7 +485,8 @@ impl<'p> Interpreter<'p> {
             return Err(setup);
         }
         let reports = self.program.arms.iter().map(|a| vec![None; a.skills.len()]).collect();
-        let mut e = Engine { it: self, ctl: controller, arms, reports, errors: Vec::new(), stop: false, trace };
+        let rows = trace.wants_rows();
+        let mut e = Engine { it: self, ctl: controller, arms, reports, errors: Vec::new(), stop: false, trace, rows };
         let cycles = e.run_loop();
         Ok(e.finish(cycles))
     }
@@ -600,22 +620,12 @@ impl<C: Controller> Engine<'_, '_, C> {
         let now = self.ctl.time();
         let input = StepInput { wrench_valid: sample.wrench_valid, tool_finished: act.tool_done, motion_finished: act.motion_end.is_some() };
         let out = cp.step(act.state, &sample.state, input, &act.retries);
-        let mut row = TraceRow {
-            time: now,
-            arm: a,
-            skill: act.skill,
-            part: act.part,
-            state: act.state,
-            current: sample.state,
-            desired: out.desired,
-            deviation: out.deviation,
-            wrench_valid: sample.wrench_valid,
-            fired: None,
-        };
+        let at = (act.skill, act.part, act.state);
         if let Some(ti) = out.fired {
             let Some(t) = cp.transitions.get(ti).copied() else { return };
-            row.fired = Some(Fired::Transition { index: t.index });
-            self.trace.row(&row);
+            if self.rows {
+                self.trace.row(&trace_row(now, a, at, &sample, &out, Some(Fired::Transition { index: t.index })));
+            }
             self.fire(a, &t, now);
             return;
         }
@@ -642,13 +652,16 @@ impl<C: Controller> Engine<'_, '_, C> {
             }
         }
         if let Some(c) = cause {
-            row.fired = Some(Fired::Error { cause: c });
-            self.trace.row(&row);
+            if self.rows {
+                self.trace.row(&trace_row(now, a, at, &sample, &out, Some(Fired::Error { cause: c })));
+            }
             let exhausted = out.exhausted.and_then(|i| cp.transitions.get(i)).map(|t| t.index);
             self.error_path(a, c, exhausted, now);
             return;
         }
-        self.trace.row(&row);
+        if self.rows {
+            self.trace.row(&trace_row(now, a, at, &sample, &out, None));
+        }
     }
 
     /// Fires transition `t` of arm `a`'s active part.

@@ -112,6 +112,9 @@ impl TraceSink for Sink {
             self.rows.push(*row);
         }
     }
+    fn wants_rows(&self) -> bool {
+        self.keep
+    }
     fn skill_finished(&mut self, r: &SkillReport) {
         outln!("{}", r.progress_line());
     }

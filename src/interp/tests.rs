@@ -384,3 +384,43 @@ fn a_precondition_that_never_holds_ends_the_run_without_the_failure_path() {
     // The arm never moved.
     assert!(rec.rows.iter().all(|r| (r.current[2] - 200.0).abs() < 1e-6));
 }
+
+/// Counts what it is given and declines rows.
+#[derive(Default)]
+struct NoRows {
+    rows: usize,
+    finished: Vec<SkillReport>,
+}
+
+impl TraceSink for NoRows {
+    fn row(&mut self, _row: &TraceRow) {
+        self.rows += 1;
+    }
+    fn wants_rows(&self) -> bool {
+        false
+    }
+    fn skill_finished(&mut self, report: &SkillReport) {
+        self.finished.push(report.clone());
+    }
+}
+
+#[test]
+fn a_sink_that_declines_rows_gets_none_and_the_same_run() {
+    let p = retry_net(true);
+    let (rep, rec) = simulate(&p, &RunOptions::default());
+    assert!(!rec.rows.is_empty());
+    let config = SimConfig { arms: sim_arms(&p), force_noise: 0.0, torque_noise: 0.0, ..SimConfig::default() };
+    let mut sim = match Simulator::new(config, &Scene::default()) {
+        Ok(s) => s,
+        Err(e) => panic!("{e:?}"),
+    };
+    let mut sink = NoRows::default();
+    let quiet = match run(&p, &mut sim, &RunOptions::default(), &mut sink) {
+        Ok(r) => r,
+        Err(e) => panic!("{e:?}"),
+    };
+    assert_eq!(sink.rows, 0);
+    assert_eq!(quiet, rep);
+    assert_eq!(sink.finished, rec.finished);
+    assert!(!NoTrace.wants_rows() && Recorder::default().wants_rows());
+}

@@ -86,6 +86,11 @@ pub struct TraceRow {
 pub trait TraceSink {
     /// One cycle of one arm.
     fn row(&mut self, row: &TraceRow);
+    /// False when the sink drops every row: the engine then does not build them. Asked once,
+    /// when a run starts.
+    fn wants_rows(&self) -> bool {
+        true
+    }
     /// A skill finished (reached a goal, or ended on an error).
     fn skill_finished(&mut self, _report: &SkillReport) {}
 }
@@ -96,6 +101,9 @@ pub struct NoTrace;
 
 impl TraceSink for NoTrace {
     fn row(&mut self, _row: &TraceRow) {}
+    fn wants_rows(&self) -> bool {
+        false
+    }
 }
 
 /// Keeps every row and report in memory.
