@@ -197,6 +197,11 @@ impl Estimator {
         self
     }
 
+    /// The singularity threshold on the manipulability.
+    pub fn min_manipulability(&self) -> f64 {
+        self.min_manipulability
+    }
+
     /// The kinematic chain.
     pub fn chain(&self) -> &Chain {
         &self.chain
@@ -245,6 +250,41 @@ impl Estimator {
         if !(w >= self.min_manipulability) {
             return Err(EstimateError::Singular { manipulability: w, threshold: self.min_manipulability, location: Span::default() });
         }
+        if self.weighted {
+            return self.weighted_at(j, tau_bar, dq);
+        }
+        match chol {
+            Some(c) => finite(c.solve(&(j * tau_bar))),
+            None => Err(EstimateError::Singular { manipulability: w, threshold: self.min_manipulability, location: Span::default() }),
+        }
+    }
+
+    /// [`Estimator::estimate_with_jacobian_at`] for a caller that estimates along a
+    /// trajectory: the same result, with the singularity check's factorization of
+    /// `J J^T` skipped while `clearance` proves that the check passes for `j` (see
+    /// [`Clearance`]). A check that runs renews `clearance` (or clears it).
+    #[inline]
+    pub fn estimate_with_clearance(&self, j: &Jacobian, tau_bar: &JointVector, dq: &JointVector, clearance: &mut Option<Clearance>) -> Result<Wrench, EstimateError> {
+        if !self.weighted {
+            // The pseudo-inverse needs the factorization anyway.
+            return self.estimate_with_jacobian_at(j, tau_bar, dq);
+        }
+        if clearance.as_ref().is_some_and(|c| c.covers(j, self.min_manipulability)) {
+            return self.weighted_at(j, tau_bar, dq);
+        }
+        let chol = Cholesky::new(crate::kinematics::gram(j));
+        let w = chol.as_ref().map_or(0.0, |c| c.l_dirty().diagonal().product());
+        if !(w >= self.min_manipulability) {
+            *clearance = None;
+            return Err(EstimateError::Singular { manipulability: w, threshold: self.min_manipulability, location: Span::default() });
+        }
+        *clearance = chol.as_ref().and_then(|c| Clearance::new(j, c, w, self.min_manipulability));
+        self.weighted_at(j, tau_bar, dq)
+    }
+
+    /// Eq. 10.9 (through B.3 when the weights are invertible) after the singularity check.
+    #[inline(always)]
+    fn weighted_at(&self, j: &Jacobian, tau_bar: &JointVector, dq: &JointVector) -> Result<Wrench, EstimateError> {
         let f = if let Some(term) = &self.speed {
             let r_e = term.r_e_at(&self.r_e, dq);
             let inv_e = r_e.map(|v| 1.0 / v);
@@ -257,21 +297,83 @@ impl Estimator {
             // Eq. 10.9 through B.3: a 6x6 instead of a 7x7 factorization, with the
             // weight inverses computed once.
             woodbury_inverted(j, inv_f, inv_e, tau_bar)?
-        } else if self.weighted {
+        } else {
             weighted(j, &self.r_f, &self.r_e, tau_bar)?
-        } else {
-            match chol {
-                Some(c) => c.solve(&(j * tau_bar)),
-                None => {
-                    return Err(EstimateError::Singular { manipulability: w, threshold: self.min_manipulability, location: Span::default() })
-                }
-            }
         };
-        if f.iter().all(|x| x.is_finite()) {
-            Ok(f)
-        } else {
-            Err(EstimateError::DegenerateWeights { location: Span::default() })
+        finite(f)
+    }
+}
+
+/// An estimate, or the error for one with a non-finite entry.
+#[inline]
+fn finite(f: Wrench) -> Result<Wrench, EstimateError> {
+    if f.iter().all(|x| x.is_finite()) {
+        Ok(f)
+    } else {
+        Err(EstimateError::DegenerateWeights { location: Span::default() })
+    }
+}
+
+/// A ball of Jacobians around one that passed the singularity check in which every
+/// Jacobian passes it too, so that an estimate along a trajectory needs the check's
+/// factorization only when the arm has moved far enough.
+///
+/// Why it holds: for a full-rank 6x7 `J` with singular values `s_1 >= .. >= s_6 > 0`
+/// the manipulability is `w(J) = sqrt(det(J J^T)) = s_1 .. s_6`. By Weyl's inequality
+/// every singular value of `J' = J + E` is within `||E||_2 <= ||E||_F = e` of the same
+/// one of `J`, so for `e < s_6` each factor is at least `s_i (1 - e / s_6)` and
+/// `w(J') >= w(J) (1 - e / s_6)^6`. With `J J^T = L L^T` (the check's Cholesky factor),
+/// `s_6^2 = lambda_min(J J^T) = 1 / ||L^-1||_2^2 >= 1 / ||L^-1||_F^2`, a lower bound
+/// `s` of `s_6`. The ball's radius is the `e` at which the bound falls to twice the
+/// threshold: `e = s (1 - (2 t / w)^(1/6))`. Inside it `w(J') >= 2 t`, so the check's
+/// computed manipulability (within far less than a factor 2 of the exact one) passes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    centre: Jacobian,
+    radius2: f64,
+    threshold: f64,
+}
+
+impl Clearance {
+    /// The ball around `j`, whose `J J^T` has the Cholesky factor `chol` and whose
+    /// manipulability `w` passed `threshold`; `None` when no ball is proven (too close to
+    /// the threshold, or a threshold that is not positive).
+    fn new(j: &Jacobian, chol: &Cholesky<f64, nalgebra::U6>, w: f64, threshold: f64) -> Option<Clearance> {
+        let target = 2.0 * threshold;
+        if !(threshold > 0.0 && target.is_finite() && w > target) {
+            return None;
         }
+        // ||L^-1||_F^2, column by column by forward substitution (only L's lower
+        // triangle is read).
+        let l = chol.l_dirty();
+        let mut inv2 = 0.0;
+        for c in 0..6 {
+            let mut x = [0.0; 6];
+            for r in c..6 {
+                let mut v = if r == c { 1.0 } else { 0.0 };
+                for (k, xk) in x.iter().enumerate().take(r).skip(c) {
+                    v -= l[(r, k)] * xk;
+                }
+                x[r] = v / l[(r, r)];
+                inv2 += x[r] * x[r];
+            }
+        }
+        // A little below the bound, for the rounding of the factor and of this sum.
+        let s_min = 0.999 / inv2.sqrt();
+        let radius = s_min * (1.0 - (target / w).powf(1.0 / 6.0));
+        (radius.is_finite() && radius > 0.0).then_some(Clearance { centre: *j, radius2: radius * radius, threshold })
+    }
+
+    /// Whether `j` is inside the ball for this `threshold`.
+    #[inline]
+    pub fn covers(&self, j: &Jacobian, threshold: f64) -> bool {
+        let mut e2 = 0.0;
+        for (a, b) in j.as_slice().iter().zip(self.centre.as_slice()) {
+            let d = a - b;
+            e2 += d * d;
+        }
+        // A non-finite `j` gives a NaN or infinite distance: not covered.
+        threshold == self.threshold && e2 <= self.radius2
     }
 }
 
@@ -312,7 +414,7 @@ pub fn weighted(j: &Jacobian, r_f: &Vector6<f64>, r_e: &JointVector, tau_bar: &J
     for i in 0..DOF {
         a[(i, i)] += r_e[i];
     }
-    let chol = Cholesky::new(a).ok_or(EstimateError::DegenerateWeights { location: Span::default() })?;
+    let chol = Cholesky::new(a).ok_or_else(|| EstimateError::DegenerateWeights { location: Span::default() })?;
     Ok(rfj * chol.solve(tau_bar))
 }
 
@@ -321,7 +423,7 @@ pub fn weighted(j: &Jacobian, r_f: &Vector6<f64>, r_e: &JointVector, tau_bar: &J
 /// the pseudo-inverse is the limit of eq. 10.9 with `R_F = I`, `R_e = eps I`, eps -> 0.)
 pub fn pseudo_inverse(j: &Jacobian, tau_bar: &JointVector) -> Result<Wrench, EstimateError> {
     let chol = Cholesky::new(j * j.transpose())
-        .ok_or(EstimateError::Singular { manipulability: 0.0, threshold: 0.0, location: Span::default() })?;
+        .ok_or_else(|| EstimateError::Singular { manipulability: 0.0, threshold: 0.0, location: Span::default() })?;
     Ok(chol.solve(&(j * tau_bar)))
 }
 
@@ -351,6 +453,6 @@ fn woodbury_inverted(j: &Jacobian, inv_r_f: &Vector6<f64>, inv_r_e: &JointVector
         }
         m[(r, r)] += inv_r_f[r];
     }
-    let chol = Cholesky::new(m).ok_or(EstimateError::DegenerateWeights { location: Span::default() })?;
+    let chol = Cholesky::new(m).ok_or_else(|| EstimateError::DegenerateWeights { location: Span::default() })?;
     Ok(chol.solve(&(j_re_inv * tau_bar)))
 }

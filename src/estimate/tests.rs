@@ -753,3 +753,93 @@ fn calibration_on_stribeck_friction_finds_a_positive_speed_term_that_beats_const
     let gain = |f: &CalibrationResult| f.constant.map_or(1.0, |c| f.rms_final / c.rms_final);
     assert!(gain(&flat) > gain(&fit), "Stribeck {} vs none {}", gain(&fit), gain(&flat));
 }
+
+#[test]
+fn the_truths_link_transforms_from_the_dh_rows_agree_with_the_frames() {
+    // The real arm's torques take each link transform from the chain's DH constants and
+    // two dot products of the frames; `inverse_dynamics` takes it from the frames alone.
+    let arm = ArmModel::panda();
+    let chain = arm.chain();
+    let links = truth::dynamic_links(&arm, &chain);
+    let g = Vector3::new(0.0, 0.0, -GRAVITY);
+    let mut rng = Pcg64::seed_from_u64(61);
+    let mut t = TruthModel::new(arm.clone(), 3);
+    t.noise_std = [0.0; DOF];
+    for _ in 0..20 {
+        let q = random_config(&mut rng);
+        let state = truth::JointState {
+            q,
+            dq: JointVector::from_fn(|_, _| rng.random_range(-1.0..1.0)),
+            ddq: JointVector::from_fn(|_, _| rng.random_range(-3.0..3.0)),
+        };
+        let frames = chain.joint_frames(&q);
+        let s = t.sample(0.0, &state, &Wrench::zeros());
+        let ff = inverse_dynamics(&links, &frames, &state.dq, &state.ddq, &Vector3::zeros());
+        let grav = inverse_dynamics(&links, &frames, &JointVector::zeros(), &JointVector::zeros(), &g);
+        assert!((s.tau_ff - ff).amax() < 1e-9 * (1.0 + ff.amax()), "{:?} vs {ff:?}", s.tau_ff);
+        assert!((s.tau_grav - grav).amax() < 1e-9 * (1.0 + grav.amax()), "{:?} vs {grav:?}", s.tau_grav);
+        // The estimator's sum from the shared pass is the same sum.
+        let j = chain.jacobian(&q);
+        let (combined, apart) = t.sample_combined_at(0.0, &state, &Wrench::zeros(), &frames, &j, true);
+        let apart = apart.unwrap();
+        assert!((combined.tau_ff - (apart.tau_ff + apart.tau_grav)).amax() < 1e-9 * (1.0 + combined.tau_ff.amax()));
+        assert_eq!(combined.tau_mot, apart.tau_mot);
+    }
+}
+
+#[test]
+fn a_clearance_is_proven_and_skips_only_checks_that_pass() {
+    // Along random walks, some ending at the singular all-zero pose: every Jacobian a
+    // clearance covers has at least twice the threshold's manipulability, and the
+    // estimate with clearances is bit for bit the estimate with the check every time,
+    // errors included.
+    let arm = ArmModel::panda();
+    let chain = arm.chain();
+    let mut rng = Pcg64::seed_from_u64(62);
+    let w = CalibrationOptions::default().initial;
+    let speed = SpeedWeights { b: [0.05; DOF], speed: [0.05; DOF], profile: SpeedProfile::Lorentzian };
+    let (mut easy_covered, mut easy_steps) = (0, 0);
+    let methods = [Method::Weighted(w), Method::SpeedWeighted(w, speed), Method::PseudoInverse];
+    for walk in 0..9 {
+        let threshold = [1e-3, 2e-2, 5e-2][walk / 3];
+        let est = Estimator::new(&arm, FrictionModel::default(), methods[walk % 3]).unwrap().with_min_manipulability(threshold);
+        let mut clearance = None;
+        let start = random_config(&mut rng);
+        let step = JointVector::from_fn(|_, _| rng.random_range(-0.001..0.001));
+        let n = 400;
+        for k in 0..n {
+            // The last third of every other walk heads to the singular pose.
+            let singular = walk % 2 == 0 && k > 2 * n / 3;
+            let q = if singular { start * (1.0 - (k - 2 * n / 3) as f64 / (n / 3) as f64) } else { start + step * k as f64 };
+            let j = chain.jacobian(&q);
+            let dq = step / 0.004;
+            let tau = JointVector::from_fn(|_, _| rng.random_range(-2.0..2.0));
+            let covered = clearance.as_ref().is_some_and(|c: &super::estimator::Clearance| c.covers(&j, threshold));
+            if covered {
+                assert!(manipulability(&j) >= 2.0 * threshold, "walk {walk} step {k}");
+            }
+            if walk < 2 && !singular {
+                easy_steps += 1;
+                easy_covered += usize::from(covered);
+            }
+            let want = est.estimate_with_jacobian_at(&j, &tau, &dq);
+            let got = est.estimate_with_clearance(&j, &tau, &dq, &mut clearance);
+            assert_eq!(format!("{got:?}"), format!("{want:?}"), "walk {walk} step {k}");
+        }
+    }
+    // Clearances are found and used (the bound is conservative: on these random walks,
+    // with about 0.001 rad per joint and step, about one check in five is skipped; on
+    // the example run's slower motion nearly all are).
+    assert!(easy_covered > easy_steps / 10, "{easy_covered} of {easy_steps}");
+    // A non-finite Jacobian is never covered.
+    let j = chain.jacobian(&ready_pose());
+    let est = Estimator::new(&arm, FrictionModel::default(), Method::Weighted(w)).unwrap();
+    let mut clearance = None;
+    assert!(est.estimate_with_clearance(&j, &JointVector::repeat(0.1), &JointVector::zeros(), &mut clearance).is_ok());
+    let c = clearance.expect("a clearance at the ready pose");
+    assert!(c.covers(&j, est.min_manipulability()));
+    let mut bad = j;
+    bad[(2, 3)] = f64::NAN;
+    assert!(!c.covers(&bad, est.min_manipulability()));
+    assert!(!c.covers(&j, 2.0 * est.min_manipulability()), "another threshold");
+}

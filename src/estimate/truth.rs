@@ -6,9 +6,9 @@
 //! Coulomb level (thesis 14 names both as what the simple model of eq. 10.10 misses).
 //! All randomness comes from one seed.
 
-use nalgebra::{Matrix3, Point3, Rotation3, Translation3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 use rand::{RngExt, SeedableRng};
-use rand_distr::{Distribution, Normal};
+use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
@@ -38,6 +38,7 @@ pub struct StribeckJoint {
 
 impl StribeckJoint {
     /// Friction torque at speed `v` under transmitted load torque `load`.
+    #[inline]
     pub fn torque(&self, v: f64, load: f64) -> f64 {
         let c = if v >= 0.0 { self.coulomb_pos } else { self.coulomb_neg } + self.load_coeff * load.abs();
         let s = self.static_ratio * c;
@@ -70,10 +71,12 @@ pub struct TruthModel {
     /// Standard deviation of the motor-torque measurement noise per joint (N m).
     pub noise_std: [f64; DOF],
     chain: Chain,
-    model_links: [LinkInertial; DOF],
-    real_links: [LinkInertial; DOF],
-    model_inertia: [Matrix3<f64>; DOF],
-    real_inertia: [Matrix3<f64>; DOF],
+    /// The chain's constant DH parts, for the RNEA's link transforms.
+    dh: [DhConstants; DOF],
+    model_bodies: [Body; DOF],
+    /// The controller's model alone and (real arm, model) side by side, for the RNEA.
+    model_lanes: [BodyLanes<1>; DOF],
+    pair_lanes: [BodyLanes<2>; DOF],
     rng: Pcg64,
     /// The noise-free part of the last sample, reused while the arm rests.
     last: Option<Noiseless>,
@@ -135,18 +138,18 @@ impl TruthModel {
             }
         });
         let chain = model.chain();
-        let model_links = dynamic_links(&model, &chain);
-        let real_links = dynamic_links(&real, &chain);
+        let model_bodies = dynamic_links(&model, &chain).map(Body::from);
+        let real_bodies = dynamic_links(&real, &chain).map(Body::from);
         TruthModel {
+            dh: DhConstants::of(&model),
             model,
             real,
             friction,
             noise_std: [0.02; DOF],
             chain,
-            model_inertia: model_links.map(|l| l.inertia_matrix()),
-            real_inertia: real_links.map(|l| l.inertia_matrix()),
-            model_links,
-            real_links,
+            model_lanes: BodyLanes::of([&model_bodies]),
+            pair_lanes: BodyLanes::of([&real_bodies, &model_bodies]),
+            model_bodies,
             rng,
             last: None,
         }
@@ -155,8 +158,7 @@ impl TruthModel {
     /// Replaces the real arm's mass properties (kinematics must be the model's), e.g.
     /// with the model itself to take model-mass errors out of an error analysis.
     pub fn set_real(&mut self, real: ArmModel) {
-        self.real_links = dynamic_links(&real, &self.chain);
-        self.real_inertia = self.real_links.map(|l| l.inertia_matrix());
+        self.pair_lanes = BodyLanes::of([&dynamic_links(&real, &self.chain).map(Body::from), &self.model_bodies]);
         self.real = real;
         self.last = None;
     }
@@ -229,22 +231,27 @@ impl TruthModel {
     /// (dynamics and gravity, as the controller computes them) and/or as one sum. The
     /// passes share the link transforms and the outward motion.
     fn noiseless(&mut self, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian, split: bool, combined: bool) {
-        let zero = JointVector::zeros();
         let g = Vector3::new(0.0, 0.0, -GRAVITY);
-        let geometry = LinkGeometry::new(frames);
-        let moving = LinkMotion::new(&geometry, &state.dq, &state.ddq);
-        let dv = accelerations(&geometry, &moving, &g);
-        let rigid_true = rnea_inward(&self.real_links, &self.real_inertia, &geometry, &moving, &dv);
-        let tau_ext = jacobian.transpose() * f_ext;
+        let geometry = LinkGeometry::from_dh(&self.dh, frames);
+        let moving = LinkMotion::new(&geometry, &state.dq, &state.ddq, &g);
+        // The real arm's pass and, for the estimator, the model's with the same motion
+        // (feed-forward and gravity compensation in one) side by side.
+        let [rigid_true, model] = rnea_inward(&self.pair_lanes, &geometry, &moving);
+        let combined = combined.then_some(model);
+        // Free motion: `J^T 0` is zero, and adding it changes nothing.
+        let load = if f_ext.iter().all(|v| *v == 0.0) { rigid_true } else { rigid_true + jacobian.transpose() * f_ext };
         let split = split.then(|| {
-            let tau_ff = rnea_pass(&self.model_links, &self.model_inertia, &geometry, &moving, &Vector3::zeros());
-            let still = LinkMotion::new(&geometry, &zero, &zero);
-            let tau_grav = rnea_pass(&self.model_links, &self.model_inertia, &geometry, &still, &g);
+            let zero = JointVector::zeros();
+            let dynamics = LinkMotion::new(&geometry, &state.dq, &state.ddq, &Vector3::zeros());
+            let [tau_ff] = rnea_inward(&self.model_lanes, &geometry, &dynamics);
+            let still = LinkMotion::new(&geometry, &zero, &zero, &g);
+            let [tau_grav] = rnea_inward(&self.model_lanes, &geometry, &still);
             (tau_ff, tau_grav)
         });
-        let combined = combined.then(|| rnea_inward(&self.model_links, &self.model_inertia, &geometry, &moving, &dv));
-        let load = rigid_true + tau_ext;
-        let tau = JointVector::from_fn(|i, _| load[i] + self.friction[i].torque(state.dq[i], load[i]));
+        let mut tau = load;
+        for ((t, f), v) in tau.iter_mut().zip(&self.friction).zip(state.dq.iter()) {
+            *t += f.torque(*v, *t);
+        }
         self.last = Some(Noiseless { state: *state, f_ext: *f_ext, friction: self.friction, tau, split, combined });
     }
 
@@ -255,11 +262,12 @@ impl TruthModel {
             // Every caller computes the noise-free part first.
             return JointSample { time, q: JointVector::zeros(), dq: JointVector::zeros(), tau_mot: JointVector::zeros(), tau_ff: JointVector::zeros(), tau_grav: JointVector::zeros() };
         };
-        let noise = Normal::new(0.0, 1.0).ok();
         let rng = &mut self.rng;
+        // `StandardNormal` is what `Normal::new(0, 1)` samples (the same draws), without
+        // the `0 + 1 x`.
         let tau_mot = JointVector::from_fn(|i, _| {
-            let n = noise.map_or(0.0, |d| d.sample(rng)) * self.noise_std[i];
-            base.tau[i] + n
+            let n: f64 = StandardNormal.sample(rng);
+            base.tau[i] + n * self.noise_std[i]
         });
         let (tau_ff, tau_grav) = base.split.unwrap_or_default();
         JointSample { time, q: base.state.q, dq: base.state.dq, tau_mot, tau_ff, tau_grav }
@@ -298,132 +306,249 @@ pub fn inverse_dynamics(
     ddq: &JointVector,
     gravity: &Vector3<f64>,
 ) -> JointVector {
-    let geometry = LinkGeometry::new(frames);
-    let motion = LinkMotion::new(&geometry, dq, ddq);
-    rnea_pass(links, &links.map(|l| l.inertia_matrix()), &geometry, &motion, gravity)
+    let geometry = LinkGeometry::from_frames(frames);
+    let motion = LinkMotion::new(&geometry, dq, ddq, gravity);
+    let [tau] = rnea_inward(&BodyLanes::of([&links.map(Body::from)]), &geometry, &motion);
+    tau
 }
 
-/// Each link frame in its parent's frame, and the inverse rotation: what every RNEA
-/// pass at one configuration shares.
-struct LinkGeometry {
-    local: [Pose; DOF],
-    rt: [Rotation3<f64>; DOF],
+/// The constant part of a modified DH row as the RNEA uses it: `cos`, `sin` of the
+/// twist `alpha_{i-1}` and the origin of frame `i` in frame `i-1`,
+/// `RotX(alpha) TransX(a) TransZ(d)` applied to zero: `(a, -sin(alpha) d, cos(alpha) d)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DhConstants {
+    ca: f64,
+    sa: f64,
+    p: Vector3<f64>,
 }
 
-impl LinkGeometry {
-    fn new(frames: &[Pose; DOF]) -> LinkGeometry {
-        let mut local = [Pose::identity(); DOF];
-        let mut rt = [Rotation3::identity(); DOF];
-        let mut rp = Matrix3::identity();
-        let mut pp = Vector3::zeros();
-        for i in 0..DOF {
-            // `prev^-1 * frame_i` written out: `R_prev^T R_i` and `R_prev^T (p_i - p_prev)`.
-            let ri = frames[i].rotation.matrix();
-            let pi = frames[i].translation.vector;
-            let rl = Matrix3::from_fn(|r, c| rp[(0, r)] * ri[(0, c)] + rp[(1, r)] * ri[(1, c)] + rp[(2, r)] * ri[(2, c)]);
-            let d = pi - pp;
-            let p = Vector3::from_fn(|r, _| rp[(0, r)] * d[0] + rp[(1, r)] * d[1] + rp[(2, r)] * d[2]);
-            local[i] = Pose::from_parts(Translation3::from(p), Rotation3::from_matrix_unchecked(rl));
-            rt[i] = Rotation3::from_matrix_unchecked(rl.transpose());
-            rp = *ri;
-            pp = pi;
-        }
-        LinkGeometry { local, rt }
+impl DhConstants {
+    fn of(arm: &ArmModel) -> [DhConstants; DOF] {
+        arm.joints.map(|j| {
+            // The same twist values as `ArmModel::chain` uses for the frames.
+            let (sa, ca) = j.alpha.sin_cos();
+            DhConstants { ca, sa, p: Vector3::new(j.a, -sa * j.d, ca * j.d) }
+        })
     }
 }
 
-/// The outward pass's angular velocities and accelerations of each link (own frame), and
-/// the part of each link's linear acceleration that comes from the parent's rotation:
-/// independent of masses and gravity, so passes with the same joint motion share them.
+/// Mass properties of one link as the RNEA uses them: centre of mass as a vector and the
+/// inertia tensor built once.
+#[derive(Debug, Clone, Copy)]
+struct Body {
+    mass: f64,
+    com: Vector3<f64>,
+    inertia: Matrix3<f64>,
+}
+
+impl From<LinkInertial> for Body {
+    fn from(l: LinkInertial) -> Body {
+        Body { mass: l.mass, com: Vector3::from(l.com), inertia: l.inertia_matrix() }
+    }
+}
+
+/// One link frame in its parent's: `R = RotX(alpha) RotZ(theta)` as the four cosines
+/// and sines, and the frame's origin `p` in the parent frame. Rotating a vector by `R`
+/// or `R^T` this way costs eight products instead of nine, and the joint angle's cosine
+/// and sine come from two dot products of the frames at hand.
+#[derive(Debug, Clone, Copy)]
+struct Link {
+    c: f64,
+    s: f64,
+    ca: f64,
+    sa: f64,
+    p: Vector3<f64>,
+}
+
+impl Link {
+    /// `R^T u`: a vector of the parent frame in this link's frame.
+    #[inline(always)]
+    fn to_child(&self, u: &Vector3<f64>) -> Vector3<f64> {
+        let v1 = self.ca * u.y + self.sa * u.z;
+        let v2 = self.ca * u.z - self.sa * u.y;
+        Vector3::new(self.c * u.x + self.s * v1, self.c * v1 - self.s * u.x, v2)
+    }
+
+}
+
+/// Each link frame in its parent's frame: what every RNEA pass at one configuration
+/// shares.
+struct LinkGeometry {
+    links: [Link; DOF],
+}
+
+impl LinkGeometry {
+    /// From the chain's constant DH parts and the joint frames: `R_prev^T R_i` is
+    /// `RotX(alpha) RotZ(theta)`, whose first row is `(cos theta, -sin theta, 0)`.
+    #[inline]
+    fn from_dh(rows: &[DhConstants; DOF], frames: &[Pose; DOF]) -> LinkGeometry {
+        let mut prev = Vector3::x();
+        let mut prev_is_base = true;
+        let links = std::array::from_fn(|i| {
+            let r = frames[i].rotation.matrix();
+            let (x, y) = (r.column(0), r.column(1));
+            let (c, s) = if prev_is_base { (x[0], -y[0]) } else { (prev.dot(&x), -prev.dot(&y)) };
+            prev = x.into_owned();
+            prev_is_base = false;
+            let DhConstants { ca, sa, p } = rows[i];
+            Link { c, s, ca, sa, p }
+        });
+        LinkGeometry { links }
+    }
+
+    /// From the joint frames alone (of a modified DH chain): `R_prev^T R_i` and
+    /// `R_prev^T (p_i - p_prev)`.
+    fn from_frames(frames: &[Pose; DOF]) -> LinkGeometry {
+        let mut rp = Matrix3::identity();
+        let mut pp = Vector3::zeros();
+        let links = std::array::from_fn(|i| {
+            let ri = *frames[i].rotation.matrix();
+            let pi = frames[i].translation.vector;
+            let local = rp.transpose() * ri;
+            let p = rp.transpose() * (pi - pp);
+            rp = ri;
+            pp = pi;
+            Link { c: local[(0, 0)], s: -local[(0, 1)], ca: local[(2, 2)], sa: -local[(1, 2)], p }
+        });
+        LinkGeometry { links }
+    }
+}
+
+/// The outward pass: angular velocity, angular acceleration and linear acceleration
+/// (gravity included as an upward acceleration of the base) of each link frame, in its
+/// own frame. Independent of the masses, so passes for two mass models share it.
 struct LinkMotion {
     w: [Vector3<f64>; DOF],
     dw: [Vector3<f64>; DOF],
-    /// `dw_{i-1} x p_i + w_{i-1} x (w_{i-1} x p_i)`: the linear acceleration of frame `i`
-    /// is `R_i^T (this + dv_{i-1})`.
-    carried: [Vector3<f64>; DOF],
+    dv: [Vector3<f64>; DOF],
 }
 
 impl LinkMotion {
-    fn new(geometry: &LinkGeometry, dq: &JointVector, ddq: &JointVector) -> LinkMotion {
-        let z = Vector3::z();
+    #[inline]
+    fn new(geometry: &LinkGeometry, dq: &JointVector, ddq: &JointVector, gravity: &Vector3<f64>) -> LinkMotion {
         let mut w = Vector3::zeros();
         let mut dw = Vector3::zeros();
-        let mut out = LinkMotion { w: [Vector3::zeros(); DOF], dw: [Vector3::zeros(); DOF], carried: [Vector3::zeros(); DOF] };
+        let mut dv = -gravity;
+        let mut out = LinkMotion { w: [Vector3::zeros(); DOF], dw: [Vector3::zeros(); DOF], dv: [Vector3::zeros(); DOF] };
         for i in 0..DOF {
-            let rt = &geometry.rt[i];
-            let p = geometry.local[i].translation.vector;
-            let w_new = rt * w + dq[i] * z;
-            let dw_new = rt * dw + (rt * w).cross(&(dq[i] * z)) + ddq[i] * z;
-            out.carried[i] = dw.cross(&p) + w.cross(&w.cross(&p));
-            w = w_new;
+            let l = &geometry.links[i];
+            let carried = dw.cross(&l.p) + w.cross(&w.cross(&l.p)) + dv;
+            // The joint turns about its own z axis: `u x (dq z) = (u_y dq, -u_x dq, 0)`.
+            let u = l.to_child(&w);
+            let mut dw_new = l.to_child(&dw);
+            dw_new.x += u.y * dq[i];
+            dw_new.y -= u.x * dq[i];
+            dw_new.z += ddq[i];
+            w = Vector3::new(u.x, u.y, u.z + dq[i]);
             dw = dw_new;
+            dv = l.to_child(&carried);
             out.w[i] = w;
             out.dw[i] = dw;
+            out.dv[i] = dv;
         }
         out
     }
 }
 
-/// One RNEA evaluation for link masses `links` (inertia tensors `inertia`) given the
-/// shared geometry and motion: the linear accelerations with gravity, then the inward
-/// force and moment pass.
-fn rnea_pass(
-    links: &[LinkInertial; DOF],
-    inertia: &[Matrix3<f64>; DOF],
-    geometry: &LinkGeometry,
-    motion: &LinkMotion,
-    gravity: &Vector3<f64>,
-) -> JointVector {
-    rnea_inward(links, inertia, geometry, motion, &accelerations(geometry, motion, gravity))
+/// A 3-vector of `N` mass models side by side (`[x, y, z]`, each with one lane per
+/// model): the passes for the real arm and the controller's model go through the same
+/// operations on different masses, so the compiler can do both lanes in one instruction.
+type Lanes<const N: usize> = [[f64; N]; 3];
+
+/// The mass properties of one link for `N` mass models, lane by lane.
+#[derive(Debug, Clone, Copy)]
+struct BodyLanes<const N: usize> {
+    mass: [f64; N],
+    com: Lanes<N>,
+    /// Rows of the inertia tensor.
+    inertia: [Lanes<N>; 3],
 }
 
-/// The linear acceleration of each link frame (own frame), gravity included as an
-/// upward acceleration of the base: independent of the masses.
-fn accelerations(geometry: &LinkGeometry, motion: &LinkMotion, gravity: &Vector3<f64>) -> [Vector3<f64>; DOF] {
-    let mut dv = -gravity;
-    let mut out = [Vector3::zeros(); DOF];
-    for i in 0..DOF {
-        dv = geometry.rt[i] * (motion.carried[i] + dv);
-        out[i] = dv;
+impl<const N: usize> BodyLanes<N> {
+    fn of(bodies: [&[Body; DOF]; N]) -> [BodyLanes<N>; DOF] {
+        std::array::from_fn(|i| BodyLanes {
+            mass: bodies.map(|b| b[i].mass),
+            com: std::array::from_fn(|r| bodies.map(|b| b[i].com[r])),
+            inertia: std::array::from_fn(|r| std::array::from_fn(|c| bodies.map(|b| b[i].inertia[(r, c)]))),
+        })
     }
-    out
 }
 
-/// The mass-dependent rest of an RNEA evaluation: link forces and moments from the
-/// motion and the frame accelerations `dv`, then the inward pass to joint torques.
-fn rnea_inward(
-    links: &[LinkInertial; DOF],
-    inertia: &[Matrix3<f64>; DOF],
-    geometry: &LinkGeometry,
-    motion: &LinkMotion,
-    dv: &[Vector3<f64>; DOF],
-) -> JointVector {
-    let z = Vector3::z();
-    let mut force = [Vector3::zeros(); DOF];
-    let mut moment = [Vector3::zeros(); DOF];
-    for i in 0..DOF {
-        let (w, dw) = (&motion.w[i], &motion.dw[i]);
-        let c = Vector3::from(links[i].com);
-        let dvc = dw.cross(&c) + w.cross(&w.cross(&c)) + dv[i];
-        force[i] = links[i].mass * dvc;
-        moment[i] = inertia[i] * dw + w.cross(&(inertia[i] * w));
+#[inline(always)]
+fn lanes<const N: usize>(f: impl Fn(usize, usize) -> f64) -> Lanes<N> {
+    std::array::from_fn(|r| std::array::from_fn(|k| f(r, k)))
+}
+
+/// `a x b` for a vector `a` shared by the lanes.
+#[inline(always)]
+fn cross_shared<const N: usize>(a: &Vector3<f64>, b: &Lanes<N>) -> Lanes<N> {
+    let [bx, by, bz] = b;
+    [
+        std::array::from_fn(|k| a.y * bz[k] - a.z * by[k]),
+        std::array::from_fn(|k| a.z * bx[k] - a.x * bz[k]),
+        std::array::from_fn(|k| a.x * by[k] - a.y * bx[k]),
+    ]
+}
+
+/// `a x b` lane by lane.
+#[inline(always)]
+fn cross_lanes<const N: usize>(a: &Lanes<N>, b: &Lanes<N>) -> Lanes<N> {
+    let ([ax, ay, az], [bx, by, bz]) = (a, b);
+    [
+        std::array::from_fn(|k| ay[k] * bz[k] - az[k] * by[k]),
+        std::array::from_fn(|k| az[k] * bx[k] - ax[k] * bz[k]),
+        std::array::from_fn(|k| ax[k] * by[k] - ay[k] * bx[k]),
+    ]
+}
+
+/// `M v` for lane matrices `m` (rows) and a shared vector `v`.
+#[inline(always)]
+fn mat_shared<const N: usize>(m: &[Lanes<N>; 3], v: &Vector3<f64>) -> Lanes<N> {
+    lanes(|r, k| m[r][0][k] * v.x + m[r][1][k] * v.y + m[r][2][k] * v.z)
+}
+
+impl Link {
+    /// `R u`, lane by lane: a vector of this link's frame in the parent frame.
+    #[inline(always)]
+    fn lanes_to_parent<const N: usize>(&self, u: &Lanes<N>) -> Lanes<N> {
+        let v0: [f64; N] = std::array::from_fn(|k| self.c * u[0][k] - self.s * u[1][k]);
+        let v1: [f64; N] = std::array::from_fn(|k| self.s * u[0][k] + self.c * u[1][k]);
+        [v0, std::array::from_fn(|k| self.ca * v1[k] - self.sa * u[2][k]), std::array::from_fn(|k| self.sa * v1[k] + self.ca * u[2][k])]
     }
-    // Inward pass.
-    let mut f = Vector3::zeros();
-    let mut n = Vector3::zeros();
-    let mut tau = JointVector::zeros();
+}
+
+/// The mass-dependent rest of an RNEA evaluation for `N` mass models at once (they share
+/// the geometry and motion): link forces and moments, then the inward pass to joint
+/// torques. Each lane is the same computation as a pass of its model alone.
+#[inline]
+fn rnea_inward<const N: usize>(bodies: &[BodyLanes<N>; DOF], geometry: &LinkGeometry, motion: &LinkMotion) -> [JointVector; N] {
+    let mut f: Lanes<N> = [[0.0; N]; 3];
+    let mut n: Lanes<N> = [[0.0; N]; 3];
+    let mut tau = [JointVector::zeros(); N];
     for i in (0..DOF).rev() {
-        let (rf, rn, p) = if i + 1 < DOF {
-            let t = geometry.local[i + 1];
-            (t.rotation * f, t.rotation * n, t.translation.vector)
+        let (w, dw, dv) = (&motion.w[i], &motion.dw[i], &motion.dv[i]);
+        let b = &bodies[i];
+        // F = m (dw x c + w x (w x c) + dv).
+        let dwc = cross_shared(dw, &b.com);
+        let wwc = cross_shared(w, &cross_shared(w, &b.com));
+        let force: Lanes<N> = lanes(|r, k| b.mass[k] * (dwc[r][k] + wwc[r][k] + dv[r]));
+        // N = I dw + w x (I w).
+        let idw = mat_shared(&b.inertia, dw);
+        let wiw = cross_shared(w, &mat_shared(&b.inertia, w));
+        let cf = cross_lanes(&b.com, &force);
+        if let Some(next) = geometry.links.get(i + 1) {
+            let rf = next.lanes_to_parent(&f);
+            let rn = next.lanes_to_parent(&n);
+            let prf = cross_shared(&next.p, &rf);
+            n = lanes(|r, k| idw[r][k] + wiw[r][k] + rn[r][k] + cf[r][k] + prf[r][k]);
+            f = lanes(|r, k| rf[r][k] + force[r][k]);
         } else {
-            (Vector3::zeros(), Vector3::zeros(), Vector3::zeros())
-        };
-        let c = Vector3::from(links[i].com);
-        let f_new = rf + force[i];
-        n = moment[i] + rn + c.cross(&force[i]) + p.cross(&rf);
-        f = f_new;
-        tau[i] = n.dot(&z);
+            n = lanes(|r, k| idw[r][k] + wiw[r][k] + cf[r][k]);
+            f = force;
+        }
+        for (t, nz) in tau.iter_mut().zip(n[2]) {
+            t[i] = nz;
+        }
     }
     tau
 }

@@ -12,6 +12,7 @@ use nalgebra::{SMatrix, UnitQuaternion, Vector3};
 
 use super::sensor::{ForceInput, ForceSource};
 use crate::controller::{pose_to_iso, Pose, Wrench};
+use crate::estimate::estimator::Clearance;
 use crate::estimate::friction::Branch;
 use crate::estimate::{Calibration, CalibrationOptions, EstimateError, Estimator, FrictionModel, JointSample};
 use crate::kinematics::{ArmModel, Chain, Jacobian, JointVector, Wrench as ArmWrench, DOF};
@@ -35,6 +36,9 @@ pub struct EstimatedForce {
     /// arm stayed.
     last_q: Option<(JointVector, JointVector)>,
     gain: Option<Gain>,
+    /// Where the last singularity check proved that the check passes (the arm moves a
+    /// little each cycle, so most moving cycles need no factorization for it).
+    clearance: Option<Clearance>,
 }
 
 /// The estimate as a linear map of the residual torque at one configuration and joint
@@ -70,6 +74,7 @@ impl EstimatedForce {
             failures: 0,
             last_q: None,
             gain: None,
+            clearance: None,
         }
     }
 
@@ -96,9 +101,20 @@ impl EstimatedForce {
     /// [`Estimator::estimate`] of `s`, through the gain while the arm rests, with the
     /// Jacobian given when it is on the estimator's chain.
     fn estimate(&mut self, s: &JointSample, jacobian: Option<(&Chain, &Jacobian)>) -> Result<ArmWrench, EstimateError> {
-        for (name, v) in [("q", &s.q), ("dq", &s.dq), ("tau_mot", &s.tau_mot), ("tau_ff", &s.tau_ff), ("tau_grav", &s.tau_grav)] {
-            if !v.iter().all(|x| x.is_finite()) {
-                return Err(EstimateError::NonFiniteInput { what: name, location: Span::default() });
+        let inputs = [("q", &s.q), ("dq", &s.dq), ("tau_mot", &s.tau_mot), ("tau_ff", &s.tau_ff), ("tau_grav", &s.tau_grav)];
+        // A sum with an infinite or NaN term is not finite: only then (or when finite
+        // terms overflow) is each input looked at.
+        let mut total = 0.0;
+        for (_, v) in &inputs {
+            for x in v.as_slice() {
+                total += x;
+            }
+        }
+        if !total.is_finite() {
+            for (name, v) in inputs {
+                if !v.iter().all(|x| x.is_finite()) {
+                    return Err(EstimateError::NonFiniteInput { what: name, location: Span::default() });
+                }
             }
         }
         let tau_bar = self.estimator.residual(s);
@@ -112,7 +128,7 @@ impl EstimatedForce {
             Some((chain, j)) if chain == self.estimator.chain() => *j,
             _ => self.estimator.chain().jacobian(&s.q),
         };
-        let f = self.estimator.estimate_with_jacobian_at(&j, &tau_bar, &s.dq);
+        let f = self.estimator.estimate_with_clearance(&j, &tau_bar, &s.dq, &mut self.clearance);
         let stayed = self.last_q == Some((s.q, s.dq)) && self.gain.is_none_or(|g| g.q != s.q || g.dq != s.dq);
         if stayed {
             self.gain = Some(Gain { q: s.q, dq: s.dq, k: self.gain_at(&j, &s.dq, &tau_bar, &f) });
