@@ -6,7 +6,9 @@
 //! A retry transition raises `e_skc_retry`; the skill PROC's ERROR handler counts it
 //! against the bound and `RETRY`s the net call, which resumes at the retry's target.
 
-use std::rc::Rc;
+use std::sync::Arc;
+
+use rayon::prelude::*;
 
 use rustc_hash::FxHashMap;
 
@@ -14,8 +16,8 @@ use super::background;
 use super::error::RapidError;
 use super::force_control;
 use super::format::{self, comment_text, num, string_literal, Digits, NumText};
-use super::ident::{is_legal, Namer, PartsPrefix};
-use super::map::{Origin, SourceMap, Text};
+use super::ident::{is_legal, LocalNamer, Namer, PartsPrefix};
+use super::map::{MapEntry, Origin, SourceMap, Text};
 use super::model::{ArmProgram, Coordination, RapidProgram, SkillInstance, State, Step, Transition};
 use super::writer::Writer;
 use super::{Emitted, Gripper, Module, Options, Target};
@@ -138,7 +140,7 @@ struct InstCtx<'a> {
     /// Display name `Skill #n`.
     label: String,
     /// Key parts for derived names.
-    key: Rc<[String; 3]>,
+    key: Arc<[String; 3]>,
     /// The key parts cleaned and hashed once for the instance's threshold constants.
     pre: PartsPrefix,
     wobj: String,
@@ -153,7 +155,7 @@ struct InstCtx<'a> {
 struct Emitter<'a> {
     prog: &'a RapidProgram,
     opts: &'a Options,
-    namer: Namer,
+    namer: Names<'a>,
     errors: Vec<RapidError>,
     /// The module head: the fixed declarations, then those found while writing the PROCs
     /// (level 1).
@@ -166,6 +168,10 @@ struct Emitter<'a> {
     /// Z-Y-X Euler angles (bit patterns) -> `orient` literal.
     orients: FxHashMap<[u64; 3], String>,
     speeds: FxHashMap<String, String>,
+    /// Task frame (bit patterns) -> its names, and speed (bits) -> its name: the tables
+    /// above asked once per frame and speed, not once per instance.
+    frame_names: FxHashMap<[u64; 16], (String, String)>,
+    speed_names: FxHashMap<u64, String>,
     max_retry_edges: usize,
     uses_force_pers: bool,
     /// A guard compares an orientation angle (so the module gets `f_skc_angdiff`).
@@ -176,53 +182,107 @@ struct Emitter<'a> {
     searched: bool,
     /// Instance (by address, stable during one emission) -> name key, shared by every
     /// name of the instance.
-    keys: FxHashMap<usize, Rc<[String; 3]>>,
+    keys: Arc<FxHashMap<usize, Arc<[String; 3]>>>,
     /// Reused buffer for the `t<i>c<j>` part of threshold names.
     tag_buf: String,
     /// Arm names for the source map, by arm index (shared by every region of the arm).
     arm_texts: Vec<Text>,
 }
 
+/// How the skill PROCs of a module are written. Every schedule gives the same text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Schedule {
+    /// In parallel when the program is large enough and more than one thread is available.
+    Auto,
+    /// One skill after another on the calling thread.
+    Sequential,
+    /// In parallel on the current rayon pool, whatever the program's size.
+    Parallel,
+}
+
+/// Programs with fewer skill instances are written on one thread: handing out the work
+/// costs more than it saves (the example has 33).
+const PARALLEL_MIN: usize = 64;
+
 /// Emits the motion module (and the background module where forces are needed).
 pub fn emit(prog: &RapidProgram, opts: &Options) -> Result<Emitted, Vec<RapidError>> {
-    let mut e = Emitter {
-        prog,
-        opts,
-        namer: Namer::new(),
-        errors: Vec::new(),
-        decls: {
-            let mut d = Writer::new(&opts.module, indent_of(opts));
-            d.set_level(1);
-            d
-        },
-        wobjs: FxHashMap::default(),
-        frame_literals: FxHashMap::default(),
-        orients: FxHashMap::default(),
-        speeds: FxHashMap::default(),
-        max_retry_edges: 0,
-        uses_force_pers: false,
-        uses_angles: false,
-        guard_buf: String::new(),
-        searched: false,
-        keys: FxHashMap::default(),
-        tag_buf: String::new(),
-        arm_texts: prog.arms.iter().map(|a| Text::from(a.name.as_str())).collect(),
-    };
+    emit_scheduled(prog, opts, Schedule::Auto)
+}
+
+/// [`emit`] with the skill PROCs written as `schedule` says.
+pub fn emit_scheduled(prog: &RapidProgram, opts: &Options, schedule: Schedule) -> Result<Emitted, Vec<RapidError>> {
+    let mut namer = Namer::new();
     for f in FIXED {
-        e.namer.reserve(f);
+        namer.reserve(f);
     }
     for (r, _, _) in RESULTS {
-        e.namer.reserve(r);
+        namer.reserve(r);
     }
+    let mut e = Emitter::new(prog, opts, Names::Global(namer), Arc::default(), false);
     e.validate();
     if !e.errors.is_empty() {
         return Err(e.errors);
     }
-    let out = e.module();
+    let out = e.module(schedule);
     if !e.errors.is_empty() {
         return Err(e.errors);
     }
     Ok(out)
+}
+
+/// Names for the emitter: the module's own namer, or (on a worker thread) one that reads it.
+enum Names<'a> {
+    Global(Namer),
+    Local(LocalNamer<'a>),
+}
+
+impl Names<'_> {
+    fn name(&mut self, prefix: &str, parts: &[&str]) -> String {
+        self.name_ref(prefix, parts).to_string()
+    }
+
+    fn name_ref(&mut self, prefix: &str, parts: &[&str]) -> &str {
+        match self {
+            Names::Global(n) => n.name_ref(prefix, parts),
+            Names::Local(n) => n.name_ref(prefix, parts),
+        }
+    }
+
+    fn fresh_name_with(&mut self, prefix: &str, pre: &PartsPrefix, rest: &[&str]) -> &str {
+        match self {
+            Names::Global(n) => n.fresh_name_with(prefix, pre, rest),
+            Names::Local(n) => n.fresh_name_with(prefix, pre, rest),
+        }
+    }
+}
+
+/// One skill instance in module order: its arm's index, itself, and whether it runs inside
+/// a coordinated segment.
+type Item<'p> = (usize, &'p SkillInstance, bool);
+
+/// What the sequential pass decides for an instance before its PROCs are written in
+/// parallel: its task frame and speed names, and the declarations of those it is the
+/// first to use (they go before its own, as in the sequential module).
+struct InstPre {
+    wobj: String,
+    frame_const: String,
+    speed: String,
+    decls: Option<Writer>,
+}
+
+/// The skill PROCs of a run of instances, written on one thread.
+struct Chunk {
+    decls: Writer,
+    procs: Writer,
+    errors: Vec<RapidError>,
+    max_retry_edges: usize,
+    uses_angles: bool,
+}
+
+/// About the names an instance takes: PROCs, targets, two per threshold (value and
+/// tolerance) and the retry and band constants.
+fn names_of(i: &SkillInstance) -> usize {
+    4 + i.states.len() + 2 * i.transitions.iter().flat_map(|t| &t.conditions).map(|c| c.thresholds.len()).sum::<usize>()
 }
 
 fn indent_of(opts: &Options) -> usize {
@@ -253,6 +313,34 @@ fn is_force_dim(d: Dim) -> bool {
 }
 
 impl<'a> Emitter<'a> {
+    fn new(prog: &'a RapidProgram, opts: &'a Options, namer: Names<'a>, keys: Arc<FxHashMap<usize, Arc<[String; 3]>>>, uses_force_pers: bool) -> Self {
+        Emitter {
+            prog,
+            opts,
+            namer,
+            errors: Vec::new(),
+            decls: {
+                let mut d = Writer::new(&opts.module, indent_of(opts));
+                d.set_level(1);
+                d
+            },
+            wobjs: FxHashMap::default(),
+            frame_literals: FxHashMap::default(),
+            orients: FxHashMap::default(),
+            speeds: FxHashMap::default(),
+            frame_names: FxHashMap::default(),
+            speed_names: FxHashMap::default(),
+            max_retry_edges: 0,
+            uses_force_pers,
+            uses_angles: false,
+            guard_buf: String::new(),
+            searched: false,
+            keys,
+            tag_buf: String::new(),
+            arm_texts: prog.arms.iter().map(|a| Text::from(a.name.as_str())).collect(),
+        }
+    }
+
     // ------------------------------------------------------------------ validation
 
     fn validate(&mut self) {
@@ -368,57 +456,31 @@ impl<'a> Emitter<'a> {
 
     // ------------------------------------------------------------------ module
 
-    fn module(&mut self) -> Emitted {
+    fn module(&mut self, schedule: Schedule) -> Emitted {
         let prog = self.prog;
         let opts = self.opts;
         let indent = indent_of(opts);
         self.assign_keys();
         // About the names an instance takes: PROCs, targets, two per threshold (value and
         // tolerance) and the retry and band constants.
-        let expected: usize = prog
-            .arms
-            .iter()
-            .flat_map(|a| &a.steps)
-            .map(|s| match s {
-                Step::Skill(i) => 4 + i.states.len() + 2 * i.transitions.iter().flat_map(|t| &t.conditions).map(|c| c.thresholds.len()).sum::<usize>(),
-                Step::Sync(_) => 0,
-            })
-            .sum();
-        self.namer.reserve_names(expected.min(1 << 24));
-        // Room for the text up front (a state block is a few hundred bytes, a declaration
-        // about a hundred): a module of tens of MB is then written without being copied
-        // while its buffer grows. Pages that stay unused are never touched.
+        let expected: usize = prog.arms.iter().flat_map(|a| &a.steps).map(|s| match s {
+            Step::Skill(i) => names_of(i),
+            Step::Sync(_) => 0,
+        }).sum();
         let (states, instances) = prog.arms.iter().flat_map(|a| &a.steps).fold((0usize, 0usize), |(s, n), st| match st {
             Step::Skill(i) => (s + i.states.len(), n + 1),
             Step::Sync(_) => (s, n),
         });
-        let head_bytes = expected.saturating_mul(110).saturating_add(8192).min(1 << 30);
-        let arm_names: Vec<ArmNames> = prog.arms.iter().map(|a| ArmNames::new(&mut self.namer, a)).collect();
+        let arm_names: Vec<ArmNames> = match &mut self.namer {
+            Names::Global(n) => prog.arms.iter().map(|a| ArmNames::new(n, a)).collect(),
+            Names::Local(_) => Vec::new(),
+        };
         let needs_force = self.opts.target == Target::Robotware && program_uses_force(prog);
         self.uses_force_pers = needs_force;
 
-        // The head of the module (everything before the PROCs) goes into one writer: the
-        // fixed declarations first, then the constants the PROCs declare as they are written,
-        // then the net's state variables (their size is known only after the PROCs).
-        let proc_bytes = states.saturating_mul(800).saturating_add(instances.saturating_mul(1200)).min(1 << 30);
-        // The head's buffer becomes the module text: it has room for the PROCs, which are
-        // copied in once at the end (the smaller copy would be the head, but it must come
-        // first and its constants are found while the PROCs are written).
-        let mut head = Writer::with_capacity(&opts.module, indent, head_bytes.saturating_add(proc_bytes));
-        head.line_fmt(format_args!("MODULE {}", opts.module));
-        head.set_level(1);
-        self.declarations(&mut head, &arm_names, needs_force);
-        self.decls = head;
-        let mut procs = Writer::with_capacity(&opts.module, indent, proc_bytes);
-        procs.reserve_regions(states.saturating_add(instances.saturating_mul(3)).min(1 << 24));
-        procs.set_level(1);
-        self.main_proc(&mut procs, &arm_names);
-        for (ai, arm) in prog.arms.iter().enumerate() {
-            self.arm_proc(&mut procs, arm, ai + 1, &arm_names[ai]);
-        }
-        if uses_coordination(prog) {
-            pad_proc(&mut procs, prog.arms.len());
-        }
+        // The skill instances in module order, with whether each runs in a coordinated
+        // segment.
+        let mut items: Vec<Item<'a>> = Vec::with_capacity(instances);
         for (ai, arm) in prog.arms.iter().enumerate() {
             let mut coordinated = false;
             for step in &arm.steps {
@@ -428,9 +490,56 @@ impl<'a> Emitter<'a> {
                         Some(Coordination::Stop) => coordinated = false,
                         _ => {}
                     },
-                    Step::Skill(inst) => self.skill_procs(&mut procs, arm, ai + 1, &arm_names[ai], inst, coordinated),
+                    Step::Skill(inst) => items.push((ai, inst, coordinated)),
                 }
             }
+        }
+        let parallel = match schedule {
+            Schedule::Sequential => false,
+            Schedule::Parallel => true,
+            Schedule::Auto => items.len() >= PARALLEL_MIN && rayon::current_num_threads() > 1,
+        };
+        if let Names::Global(n) = &mut self.namer {
+            // Written in parallel, the module's own namer gives out only the arms', the
+            // sequence's and the frames' names: most of them are the runs'.
+            let own = if parallel { instances.saturating_mul(2).saturating_add(256) } else { expected };
+            n.reserve_names(own.min(1 << 24));
+        }
+
+        // Room for the text up front (a state block is a few hundred bytes, a declaration
+        // about a hundred): a module of tens of MB is then written without being copied
+        // while its buffer grows. Pages that stay unused are never touched.
+        let head_bytes = expected.saturating_mul(110).saturating_add(8192).min(1 << 30);
+        let proc_bytes = states.saturating_mul(800).saturating_add(instances.saturating_mul(1200)).min(1 << 30);
+        // The head of the module (everything before the PROCs) goes into one writer: the
+        // fixed declarations first, then the constants the PROCs declare as they are written,
+        // then the net's state variables (their size is known only after the PROCs). Written
+        // sequentially, the head's buffer becomes the module text: it has room for the PROCs,
+        // which are copied in once at the end (the smaller copy would be the head, but it
+        // must come first and its constants are found while the PROCs are written).
+        let head_cap = if parallel { 1 << 16 } else { head_bytes.saturating_add(proc_bytes) };
+        let mut head = Writer::with_capacity(&opts.module, indent, head_cap);
+        head.line_fmt(format_args!("MODULE {}", opts.module));
+        head.set_level(1);
+        self.declarations(&mut head, &arm_names, needs_force);
+        self.decls = head;
+        let mut procs = Writer::with_capacity(&opts.module, indent, if parallel { 1 << 16 } else { proc_bytes });
+        procs.set_level(1);
+        self.main_proc(&mut procs, &arm_names);
+        for (ai, arm) in prog.arms.iter().enumerate() {
+            self.arm_proc(&mut procs, arm, ai + 1, &arm_names[ai]);
+        }
+        if uses_coordination(prog) {
+            pad_proc(&mut procs, prog.arms.len());
+        }
+        if parallel {
+            if let Some(chunks) = self.parallel_skills(&items, &arm_names) {
+                return self.assemble(procs, chunks, &arm_names, needs_force);
+            }
+        }
+        procs.reserve_regions(states.saturating_add(instances.saturating_mul(3)).min(1 << 24));
+        for &(ai, inst, coordinated) in &items {
+            self.skill_procs(&mut procs, &prog.arms[ai], ai + 1, &arm_names[ai], inst, coordinated, None);
         }
         if self.uses_angles {
             angdiff_func(&mut procs);
@@ -453,15 +562,143 @@ impl<'a> Emitter<'a> {
             r.end_line += head_lines;
             entries.push(r);
         }
+        self.finish_module(text, entries, &arm_names, needs_force)
+    }
+
+    /// The background module and the source map around the motion module's text.
+    fn finish_module(&self, text: String, entries: Vec<MapEntry>, arm_names: &[ArmNames], needs_force: bool) -> Emitted {
         let mut map = SourceMap { entries };
         let background = if needs_force {
-            let (m, regions) = background::module(prog, opts, &arm_names);
+            let (m, regions) = background::module(self.prog, self.opts, arm_names);
             map.entries.extend(regions);
             Some(m)
         } else {
             None
         };
-        Emitted { main: Module { name: opts.module.clone(), text }, background, map }
+        Emitted { main: Module { name: self.opts.module.clone(), text }, background, map }
+    }
+
+    /// The skill PROCs of `items` written in parallel, in runs of consecutive instances on
+    /// the current rayon pool, each run into buffers of its own. `None` when the names the
+    /// runs gave out on their own are not the sequential ones (see [`LocalNamer`]); the
+    /// emitter's state is then as it was before, for the sequential pass.
+    ///
+    /// Only the task frames and speeds are decided here first, in module order: they are
+    /// shared between instances and declared where first used. Everything else an instance
+    /// writes depends on itself and the names given out before its PROCs.
+    fn parallel_skills(&mut self, items: &[Item<'a>], arm_names: &[ArmNames]) -> Option<Vec<Chunk>> {
+        let mark = match &self.namer {
+            Names::Global(n) => n.mark(),
+            Names::Local(_) => return None,
+        };
+        let opts = self.opts;
+        let indent = indent_of(opts);
+        let mut pres = Vec::with_capacity(items.len());
+        let mut spare = Writer::new(&opts.module, indent);
+        spare.set_level(1);
+        for &(_, inst, _) in items {
+            std::mem::swap(&mut self.decls, &mut spare);
+            let (wobj, frame_const) = self.wobj_for(inst);
+            let speed = self.speed_for(inst.speed);
+            std::mem::swap(&mut self.decls, &mut spare);
+            let decls = if spare.is_empty() {
+                None
+            } else {
+                let mut fresh = Writer::new(&opts.module, indent);
+                fresh.set_level(1);
+                Some(std::mem::replace(&mut spare, fresh))
+            };
+            pres.push(InstPre { wobj, frame_const, speed, decls });
+        }
+        let run = (items.len() / (8 * rayon::current_num_threads().max(1))).clamp(8, 4096);
+        let this: &Emitter<'a> = self;
+        let Names::Global(base) = &this.namer else { return None };
+        let chunks: Vec<(Names<'_>, Chunk)> = items
+            .par_chunks(run)
+            .zip(pres.par_chunks(run))
+            .map(|(its, ps)| {
+                let mut local = LocalNamer::new(base);
+                let (names, states, n) = its.iter().fold((0usize, 0usize, 0usize), |(a, s, n), (_, i, _)| (a + names_of(i), s + i.states.len(), n + 1));
+                local.reserve_names(names);
+                let mut e = Emitter::new(this.prog, opts, Names::Local(local), Arc::clone(&this.keys), this.uses_force_pers);
+                e.arm_texts.clone_from(&this.arm_texts);
+                e.decls = Writer::with_capacity(&opts.module, indent, names.saturating_mul(110));
+                e.decls.set_level(1);
+                let mut procs = Writer::with_capacity(&opts.module, indent, states.saturating_mul(800).saturating_add(n.saturating_mul(1200)));
+                procs.reserve_regions(states.saturating_add(n.saturating_mul(3)));
+                procs.set_level(1);
+                for (&(ai, inst, coordinated), pre) in its.iter().zip(ps) {
+                    let (Some(arm), Some(names)) = (this.prog.arms.get(ai), arm_names.get(ai)) else { continue };
+                    e.skill_procs(&mut procs, arm, ai + 1, names, inst, coordinated, Some(pre));
+                }
+                (e.namer, Chunk { decls: e.decls, procs, errors: e.errors, max_retry_edges: e.max_retry_edges, uses_angles: e.uses_angles })
+            })
+            .collect();
+        let locals: Vec<&LocalNamer> = chunks.iter().filter_map(|(n, _)| if let Names::Local(n) = n { Some(n) } else { None }).collect();
+        let same = locals.len() == chunks.len() && LocalNamer::all_distinct(&locals);
+        drop(locals);
+        let chunks: Vec<Chunk> = chunks.into_iter().map(|(_, c)| c).collect();
+        if same {
+            return Some(chunks);
+        }
+        drop(chunks);
+        // Only the frames and speeds decided above were named since the mark, and nothing
+        // else filled these tables.
+        if let Names::Global(n) = &mut self.namer {
+            n.rollback(mark);
+        }
+        self.wobjs.clear();
+        self.frame_literals.clear();
+        self.speeds.clear();
+        self.frame_names.clear();
+        self.speed_names.clear();
+        None
+    }
+
+    /// The module from the parallel runs: the head, each run's declarations, the state
+    /// variables, the sequence PROCs, each run's PROCs; copied once into a buffer of the
+    /// exact size, the runs' source-map regions moved down by the lines before them.
+    fn assemble(&mut self, procs: Writer, chunks: Vec<Chunk>, arm_names: &[ArmNames], needs_force: bool) -> Emitted {
+        let opts = self.opts;
+        let indent = indent_of(opts);
+        let mut decl_parts = Vec::with_capacity(chunks.len());
+        let mut proc_parts = Vec::with_capacity(chunks.len());
+        for c in chunks {
+            self.errors.extend(c.errors);
+            self.max_retry_edges = self.max_retry_edges.max(c.max_retry_edges);
+            self.uses_angles |= c.uses_angles;
+            decl_parts.push(c.decls);
+            proc_parts.push(c.procs);
+        }
+        let head = std::mem::replace(&mut self.decls, Writer::new(&opts.module, indent));
+        let mut state = Writer::new(&opts.module, indent);
+        state.set_level(1);
+        self.state_declarations(&mut state);
+        let mut tail = Writer::new(&opts.module, indent);
+        tail.set_level(1);
+        if self.uses_angles {
+            angdiff_func(&mut tail);
+        }
+        let parts: Vec<Writer> = std::iter::once(head).chain(decl_parts).chain([state, procs]).chain(proc_parts).chain([tail]).collect();
+        let regions: usize = parts.iter().map(|p| p.regions.len()).sum();
+        let mut entries = Vec::with_capacity(regions);
+        let mut texts = Vec::with_capacity(parts.len() + 1);
+        let mut lines = 0;
+        for p in parts {
+            let n = p.lines();
+            let (t, rs) = p.finish();
+            texts.push(t);
+            entries.extend(rs.into_iter().map(|mut r| {
+                r.start_line += lines;
+                r.end_line += lines;
+                r
+            }));
+            lines += n;
+        }
+        texts.push("ENDMODULE\n".to_string());
+        let text = concat_parallel(&texts);
+        drop(texts);
+        self.finish_module(text, entries, arm_names, needs_force)
     }
 
     fn declarations(&mut self, w: &mut Writer, arm_names: &[ArmNames], needs_force: bool) {
@@ -588,6 +825,7 @@ impl<'a> Emitter<'a> {
         // The SyncMoveOff of the coordinated segment a step is in, if any: a skill that fails
         // inside a segment still ends it, so the other arms are not left waiting at a move.
         let mut open_stop: Option<usize> = None;
+        let mut msg = String::new();
         for (k, step) in arm.steps.iter().enumerate() {
             if let Step::Sync(i) = step {
                 match self.prog.syncs.get(*i).map(|s| s.coordination) {
@@ -623,7 +861,7 @@ impl<'a> Emitter<'a> {
                     }
                 }
                 Step::Skill(inst) => {
-                    let (proc_name, _) = self.inst_names(arm, inst);
+                    let proc_name = self.inst_proc_name(arm, inst);
                     let label = format!("{} #{}", inst.skill, inst.number);
                     w.begin(Origin {
                         arm: Some(self.arm_text(arm_number, arm)),
@@ -632,12 +870,24 @@ impl<'a> Emitter<'a> {
                         skill: Some(Text::from(label.as_str())),
                         state: None,
                     });
-                    w.comment_fmt(format_args!("task {}, skill {}", comment_text(&inst.task), comment_text(&label)));
-                    w.line_fmt(format_args!("{proc_name};"));
+                    // Pieces, not formatting: a large program has one such block per skill.
+                    w.comment_parts(&["task ", &comment_text(&inst.task), ", skill ", &comment_text(&label)]);
+                    w.line_parts(&[&proc_name, ";"]);
                     w.open("IF n_result <> c_res_success THEN");
                     w.line("n_skc_outcome := n_result;");
-                    w.line_fmt(format_args!("s_skc_failed := {};", string_literal(&label)));
-                    w.line_fmt(format_args!("TPWrite {};", string_literal(&format!("skillc: failed {label}"))));
+                    w.line_with(|out| {
+                        out.push_str("s_skc_failed := ");
+                        format::push_string_literal(out, &label);
+                        out.push(';');
+                    });
+                    msg.clear();
+                    msg.push_str("skillc: failed ");
+                    msg.push_str(&label);
+                    w.line_with(|out| {
+                        out.push_str("TPWrite ");
+                        format::push_string_literal(out, &msg);
+                        out.push(';');
+                    });
                     if let Some(stop) = open_stop {
                         w.line_fmt(format_args!("r_skc_pad {arm_number};"));
                         w.line_fmt(format_args!("SyncMoveOff s_sync_{} \\TimeOut:=c_sync_timeout;", stop + 1));
@@ -673,13 +923,14 @@ impl<'a> Emitter<'a> {
 
     /// Name key of an instance: skill, number, arm; a repeated (skill, number, arm), as an
     /// inserted Transfer numbered in its own series, gets the occurrence appended.
-    fn inst_key(&self, arm: &ArmProgram, inst: &SkillInstance) -> Rc<[String; 3]> {
+    fn inst_key(&self, arm: &ArmProgram, inst: &SkillInstance) -> Arc<[String; 3]> {
         let addr = inst as *const SkillInstance as usize;
-        self.keys.get(&addr).cloned().unwrap_or_else(|| Rc::new([inst.skill.clone(), inst.number.to_string(), arm.name.clone()]))
+        self.keys.get(&addr).cloned().unwrap_or_else(|| Arc::new([inst.skill.clone(), inst.number.to_string(), arm.name.clone()]))
     }
 
     fn assign_keys(&mut self) {
         let mut seen: FxHashMap<[String; 3], usize> = FxHashMap::default();
+        let mut keys = FxHashMap::default();
         for arm in &self.prog.arms {
             for step in &arm.steps {
                 let Step::Skill(inst) = step else { continue };
@@ -687,12 +938,23 @@ impl<'a> Emitter<'a> {
                 let n = seen.entry(base.clone()).or_insert(0);
                 *n += 1;
                 let key = if *n == 1 { base } else { [base[0].clone(), format!("{}_{}", base[1], n), base[2].clone()] };
-                self.keys.insert(inst as *const SkillInstance as usize, Rc::new(key));
+                keys.insert(inst as *const SkillInstance as usize, Arc::new(key));
             }
         }
+        self.keys = Arc::new(keys);
     }
 
     /// Skill PROC and net PROC names of an instance.
+    /// The skill PROC name of an instance, its net PROC named too (in that order, as
+    /// [`Emitter::inst_names`] names them) but not copied out.
+    fn inst_proc_name(&mut self, arm: &ArmProgram, inst: &SkillInstance) -> String {
+        let k = self.inst_key(arm, inst);
+        let parts = [k[0].as_str(), k[1].as_str(), k[2].as_str()];
+        let r = self.namer.name("r_", &parts);
+        self.namer.name_ref("q_", &parts);
+        r
+    }
+
     fn inst_names(&mut self, arm: &ArmProgram, inst: &SkillInstance) -> (String, String) {
         let k = self.inst_key(arm, inst);
         let parts = [k[0].as_str(), k[1].as_str(), k[2].as_str()];
@@ -711,6 +973,17 @@ impl<'a> Emitter<'a> {
 
     fn wobj_for(&mut self, inst: &SkillInstance) -> (String, String) {
         let bits: [u64; 16] = std::array::from_fn(|k| inst.frame[k / 4][k % 4].to_bits());
+        if let Some(n) = self.frame_names.get(&bits) {
+            return n.clone();
+        }
+        let n = self.new_wobj(inst, bits);
+        self.frame_names.insert(bits, n.clone());
+        n
+    }
+
+    /// [`Emitter::wobj_for`] of a frame not met before in these bits (another frame with
+    /// the same literal may have been).
+    fn new_wobj(&mut self, inst: &SkillInstance, bits: [u64; 16]) -> (String, String) {
         let lit = self.frame_literals.entry(bits).or_insert_with(|| format::wobjdata(&inst.frame)).clone();
         if let Some(n) = self.wobjs.get(&lit) {
             return n.clone();
@@ -730,6 +1003,16 @@ impl<'a> Emitter<'a> {
     }
 
     fn speed_for(&mut self, v: f64) -> String {
+        if let Some(n) = self.speed_names.get(&v.to_bits()) {
+            return n.clone();
+        }
+        let n = self.new_speed(v);
+        self.speed_names.insert(v.to_bits(), n.clone());
+        n
+    }
+
+    /// [`Emitter::speed_for`] of a speed not met before in these bits.
+    fn new_speed(&mut self, v: f64) -> String {
         let s = num(v);
         if let Some(n) = self.speeds.get(&s) {
             return n.clone();
@@ -743,10 +1026,23 @@ impl<'a> Emitter<'a> {
 
     // ------------------------------------------------------------------ skills
 
-    fn skill_procs(&mut self, w: &mut Writer, arm: &ArmProgram, arm_number: usize, names: &ArmNames, inst: &SkillInstance, coordinated: bool) {
+    /// The skill PROC and net PROC of `inst`, and its declarations; `pre` holds its task
+    /// frame and speed when they were decided beforehand (see [`Emitter::parallel_skills`]).
+    #[allow(clippy::too_many_arguments)]
+    fn skill_procs(&mut self, w: &mut Writer, arm: &ArmProgram, arm_number: usize, names: &ArmNames, inst: &SkillInstance, coordinated: bool, pre: Option<&InstPre>) {
         let (skill_proc, net_proc) = self.inst_names(arm, inst);
-        let (wobj, frame_const) = self.wobj_for(inst);
-        let speed = self.speed_for(inst.speed);
+        let (wobj, frame_const, speed) = match pre {
+            Some(p) => {
+                if let Some(d) = &p.decls {
+                    self.decls.append_ref(d);
+                }
+                (p.wobj.clone(), p.frame_const.clone(), p.speed.clone())
+            }
+            None => {
+                let (wobj, frame_const) = self.wobj_for(inst);
+                (wobj, frame_const, self.speed_for(inst.speed))
+            }
+        };
         let label = format!("{} #{}", inst.skill, inst.number);
         let key = self.inst_key(arm, inst);
         let pre = PartsPrefix::new(&[&key[0], &key[1], &key[2]]);
@@ -1264,6 +1560,24 @@ impl<'a> Emitter<'a> {
             }
         }
     }
+}
+
+/// `texts` joined, copied into the result on all threads: the copy of a module of tens of
+/// MB is mostly page faults of the fresh buffer, which then happen in parallel too.
+fn concat_parallel(texts: &[String]) -> String {
+    let total: usize = texts.iter().map(String::len).sum();
+    let mut buf = vec![0u8; total];
+    let mut dsts: Vec<&mut [u8]> = Vec::with_capacity(texts.len());
+    let mut rest: &mut [u8] = &mut buf;
+    for t in texts {
+        // The lengths add up to the buffer's, so every split is in range.
+        let Some((d, r)) = std::mem::take(&mut rest).split_at_mut_checked(t.len()) else { break };
+        dsts.push(d);
+        rest = r;
+    }
+    dsts.into_par_iter().zip(texts.par_iter()).for_each(|(d, t)| d.copy_from_slice(t.as_bytes()));
+    // Joined UTF-8 texts are UTF-8, so the check (a fast pass over ASCII) cannot fail.
+    String::from_utf8(buf).unwrap_or_else(|_| texts.concat())
 }
 
 /// The arms of sync point `i` when they are not all the program's arms.

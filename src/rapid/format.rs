@@ -191,7 +191,20 @@ fn is_clean(raw: &str, max: usize) -> bool {
 /// Plan text as a RAPID string literal with its quotes: printable ASCII without `"` or `\`,
 /// at most [`MAX_STRING`] characters inside the quotes.
 pub fn string_literal(raw: &str) -> String {
-    format!("\"{}\"", sanitize(raw, MAX_STRING))
+    let mut out = String::with_capacity(raw.len().min(MAX_STRING) + 2);
+    push_string_literal(&mut out, raw);
+    out
+}
+
+/// [`string_literal`] appended to `out` (no `String` of its own when `raw` is already clean).
+pub fn push_string_literal(out: &mut String, raw: &str) {
+    out.push('"');
+    if is_clean(raw, MAX_STRING) {
+        out.push_str(raw);
+    } else {
+        out.push_str(&sanitize(raw, MAX_STRING));
+    }
+    out.push('"');
 }
 
 fn sanitize(raw: &str, max: usize) -> String {

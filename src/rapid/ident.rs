@@ -6,6 +6,7 @@ use std::hash::BuildHasher as _;
 use std::sync::OnceLock;
 
 use hashbrown::HashTable;
+use rayon::prelude::*;
 use rustc_hash::{FxBuildHasher, FxHashSet};
 
 use super::format::Digits;
@@ -235,6 +236,13 @@ struct Taken {
     name: (usize, usize),
 }
 
+/// A point in a [`Namer`]'s history (see [`Namer::rollback`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NamerMark {
+    keys: usize,
+    names: usize,
+}
+
 /// Allocates identifiers for one module: the same (kind, key) always gets the same name,
 /// different keys never get names equal without regard to case.
 ///
@@ -277,6 +285,20 @@ impl Namer {
         self.given.reserve(n, |g| g.hash);
         self.names.reserve(n.saturating_mul(24));
         self.keys.reserve(n.saturating_mul(32));
+    }
+
+    /// The namer's state now, for [`Namer::rollback`].
+    pub fn mark(&self) -> NamerMark {
+        NamerMark { keys: self.keys.len(), names: self.names.len() }
+    }
+
+    /// Forgets every name given out or taken since `mark`: the namer gives the same names
+    /// again as if they had never been asked for.
+    pub fn rollback(&mut self, mark: NamerMark) {
+        self.given.retain(|g| g.key.0 < mark.keys);
+        self.taken.retain(|t| t.name.0 < mark.names);
+        self.keys.truncate(mark.keys);
+        self.names.truncate(mark.names);
     }
 
     /// Marks a fixed name (one the emitter writes itself) as taken.
@@ -359,67 +381,19 @@ impl Namer {
         let mut stem = std::mem::take(&mut self.stem);
         let mut candidate = std::mem::take(&mut self.candidate);
         let mut lower = std::mem::take(&mut self.lower);
-        stem.clear();
-        stem.push_str(prefix);
-        stem.push_str(&pre.stem);
-        let mut first = pre.stem.is_empty();
-        for p in parts {
-            let mark = stem.len();
-            if !first {
-                stem.push('_');
-            }
-            let body = stem.len();
-            clean_into(p, &mut stem);
-            if stem.len() == body {
-                stem.truncate(mark);
-            } else {
-                first = false;
-            }
-        }
-        while stem.ends_with('_') {
-            stem.pop();
-        }
-        // FNV-1a of the key (`pre`'s parts and `parts` joined by U+001F), continued from
-        // `pre`'s state; needed only for a shortened or taken name.
-        let key_hash = || {
-            let mut h = pre.fnv;
-            for (i, p) in parts.iter().enumerate() {
-                if i > 0 || pre.parts > 0 {
-                    h = fnv1a_from(h, "\u{1f}".as_bytes());
-                }
-                h = fnv1a_from(h, p.as_bytes());
-            }
-            h
-        };
-        // The cleaned name is kept when it fits; a hash of the full key is added only when it
-        // does not fit or is already taken (then the hash tells the two apart).
-        if stem.len() <= MAX_IDENT {
-            candidate.clear();
-            candidate.push_str(&stem);
-        } else {
-            with_hash_into(&stem, key_hash(), &mut candidate);
-        }
+        first_candidate(prefix, pre, parts, &mut stem, &mut candidate);
         // Bounded: each round changes the hash input; 64 rounds cannot all collide in practice,
         // and the last fallback is a counter no other name uses.
         let mut round = 0u32;
         let at = loop {
             let hash = fold_hash(&candidate);
-            // The lowercased copy is needed only where a reserved word could match.
-            let legal = if candidate.len() > reserved_max_len() {
-                is_legal_shape(&candidate)
-            } else {
-                lower.clear();
-                lower.push_str(&candidate);
-                lower.make_ascii_lowercase();
-                is_legal_lower(&candidate, &lower)
-            };
-            if (legal && !self.is_taken(hash, &candidate)) || round > 128 {
+            if (is_legal_candidate(&candidate, &mut lower) && !self.is_taken(hash, &candidate)) || round > 128 {
                 break self.claim(hash, &candidate);
             }
             round += 1;
             if round < 64 {
                 // The hash of the key with `#` and the round number appended.
-                let h = fnv1a_from(fnv1a_from(key_hash(), b"#"), Digits::new(u64::from(round)).as_str().as_bytes());
+                let h = fnv1a_from(fnv1a_from(key_hash(pre, parts), b"#"), Digits::new(u64::from(round)).as_str().as_bytes());
                 with_hash_into(&stem, h, &mut candidate);
             } else {
                 candidate = format!("{}{}", prefix, self.taken.len() + round as usize);
@@ -429,5 +403,186 @@ impl Namer {
         self.candidate = candidate;
         self.lower = lower;
         at
+    }
+}
+
+/// FNV-1a of a name's key: `pre`'s parts and `parts` joined by U+001F, continued from
+/// `pre`'s state. Needed only for a shortened or taken name.
+fn key_hash(pre: &PartsPrefix, parts: &[&str]) -> u32 {
+    let mut h = pre.fnv;
+    for (i, p) in parts.iter().enumerate() {
+        if i > 0 || pre.parts > 0 {
+            h = fnv1a_from(h, "\u{1f}".as_bytes());
+        }
+        h = fnv1a_from(h, p.as_bytes());
+    }
+    h
+}
+
+/// The name a key gets when nothing taken is in its way: the prefix and the cleaned parts
+/// joined by `_` (the stem, left in `stem`), cut and given a hash of the full key when it is
+/// longer than 32 characters. Written into `candidate`.
+fn first_candidate(prefix: &str, pre: &PartsPrefix, parts: &[&str], stem: &mut String, candidate: &mut String) {
+    stem.clear();
+    stem.push_str(prefix);
+    stem.push_str(&pre.stem);
+    let mut first = pre.stem.is_empty();
+    for p in parts {
+        let mark = stem.len();
+        if !first {
+            stem.push('_');
+        }
+        let body = stem.len();
+        clean_into(p, stem);
+        if stem.len() == body {
+            stem.truncate(mark);
+        } else {
+            first = false;
+        }
+    }
+    while stem.ends_with('_') {
+        stem.pop();
+    }
+    if stem.len() <= MAX_IDENT {
+        candidate.clear();
+        candidate.push_str(stem);
+    } else {
+        with_hash_into(stem, key_hash(pre, parts), candidate);
+    }
+}
+
+/// [`is_legal`] of a candidate name; `lower` is scratch for its lowercase form, which is
+/// needed only where a reserved word could match.
+fn is_legal_candidate(candidate: &str, lower: &mut String) -> bool {
+    if candidate.len() > reserved_max_len() {
+        is_legal_shape(candidate)
+    } else {
+        lower.clear();
+        lower.push_str(candidate);
+        lower.make_ascii_lowercase();
+        is_legal_lower(candidate, lower)
+    }
+}
+
+/// A namer for one part of a module written on its own thread: it reads the names a
+/// [`Namer`] has given out so far and gives out new ones on the assumption that none of
+/// them is in the way of another. Each new name is the one [`Namer`] would give on first
+/// use when nothing taken matches it; [`LocalNamer::all_distinct`] then checks that
+/// assumption over every part (a name the base has taken, an illegal first candidate or two
+/// new names equal without regard to case break it, and the module is then named in one
+/// sequential pass instead). When it holds, the names are exactly the sequential ones,
+/// whatever the order the parts were written in.
+#[derive(Debug)]
+pub struct LocalNamer<'a> {
+    base: &'a Namer,
+    /// Keys and names given out here, back to back.
+    keys: String,
+    names: String,
+    /// Lookup key -> name, for keys the base does not know.
+    given: HashTable<Given>,
+    /// Every new name: its case-folded hash and range in `names`.
+    fresh: Vec<(u64, (usize, usize))>,
+    /// A new name may not be the one the sequential namer would give.
+    conflict: bool,
+    scratch: String,
+    stem: String,
+    candidate: String,
+    lower: String,
+}
+
+impl<'a> LocalNamer<'a> {
+    /// A namer that reads `base` and gives out names of its own.
+    pub fn new(base: &'a Namer) -> Self {
+        LocalNamer {
+            base,
+            keys: String::new(),
+            names: String::new(),
+            given: HashTable::new(),
+            fresh: Vec::new(),
+            conflict: false,
+            scratch: String::new(),
+            stem: String::new(),
+            candidate: String::new(),
+            lower: String::new(),
+        }
+    }
+
+    /// Makes room for about `n` names.
+    pub fn reserve_names(&mut self, n: usize) {
+        self.fresh.reserve(n);
+        self.names.reserve(n.saturating_mul(24));
+    }
+
+    /// [`Namer::name_ref`]: a key the base has given keeps the base's name.
+    pub fn name_ref(&mut self, prefix: &str, parts: &[&str]) -> &str {
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.clear();
+        scratch.push_str(prefix);
+        scratch.push('\u{1e}');
+        for (i, p) in parts.iter().enumerate() {
+            if i > 0 {
+                scratch.push('\u{1f}');
+            }
+            scratch.push_str(p);
+        }
+        let hash = fx(scratch.as_bytes());
+        let base = self.base;
+        if let Some(g) = base.given.find(hash, |g| g.hash == hash && range(&base.keys, g.key) == scratch.as_str()) {
+            self.scratch = scratch;
+            return range(&base.names, g.name);
+        }
+        let keys = &self.keys;
+        let found = self.given.find(hash, |g| g.hash == hash && range(keys, g.key) == scratch.as_str()).map(|g| g.name);
+        let at = match found {
+            Some(at) => at,
+            None => {
+                let at = self.allocate(prefix, &PartsPrefix::EMPTY, parts);
+                let start = self.keys.len();
+                self.keys.push_str(&scratch);
+                let key = (start, self.keys.len());
+                self.given.insert_unique(hash, Given { hash, key, name: at }, |g| g.hash);
+                at
+            }
+        };
+        self.scratch = scratch;
+        range(&self.names, at)
+    }
+
+    /// [`Namer::fresh_name_with`].
+    pub fn fresh_name_with(&mut self, prefix: &str, pre: &PartsPrefix, rest: &[&str]) -> &str {
+        let at = self.allocate(prefix, pre, rest);
+        range(&self.names, at)
+    }
+
+    fn allocate(&mut self, prefix: &str, pre: &PartsPrefix, parts: &[&str]) -> (usize, usize) {
+        first_candidate(prefix, pre, parts, &mut self.stem, &mut self.candidate);
+        let hash = fold_hash(&self.candidate);
+        if !is_legal_candidate(&self.candidate, &mut self.lower) || self.base.is_taken(hash, &self.candidate) {
+            self.conflict = true;
+        }
+        let start = self.names.len();
+        self.names.push_str(&self.candidate);
+        let at = (start, self.names.len());
+        self.fresh.push((hash, at));
+        at
+    }
+
+    /// True when the new names of all `parts` are the names one [`Namer`] would have given
+    /// in any order: every first candidate legal, none taken in the base, no two equal
+    /// without regard to case.
+    ///
+    /// Two names equal without regard to case have the same case-folded hash, so it is
+    /// enough that no two hashes are equal; two different names with the same 64-bit hash
+    /// only send the module to the sequential pass. The hashes are sorted in parallel.
+    pub fn all_distinct(parts: &[&LocalNamer]) -> bool {
+        if parts.iter().any(|p| p.conflict) {
+            return false;
+        }
+        let mut hashes: Vec<u64> = Vec::with_capacity(parts.iter().map(|p| p.fresh.len()).sum());
+        for p in parts {
+            hashes.extend(p.fresh.iter().map(|(h, _)| *h));
+        }
+        hashes.par_sort_unstable();
+        !hashes.par_windows(2).any(|w| w.first() == w.get(1))
     }
 }

@@ -241,6 +241,12 @@ impl Writer {
         self.lines += other.lines;
     }
 
+    /// [`Writer::append`] of a writer that is kept.
+    pub fn append_ref(&mut self, other: &Writer) {
+        self.out.push_str(&other.out);
+        self.lines += other.lines;
+    }
+
     /// Starts a source-map region at the next line.
     pub fn begin(&mut self, origin: Origin) {
         let start = self.next_line();
