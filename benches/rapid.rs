@@ -3,7 +3,9 @@
 //! With `SKILLC_RAPID_CPU=N` set, the bench instead emits each plan of
 //! `SKILLC_RAPID_CPU_SIZES` (default `1000,10000`) actions N times and prints the on-CPU
 //! time per emission from `/proc/thread-self/schedstat`: on a machine shared with other
-//! work, wall-clock medians move with the load, on-CPU time much less.
+//! work, wall-clock medians move with the load, on-CPU time much less. That is the calling
+//! thread's time: where the skill PROCs are written on the rayon pool (programs of 64
+//! skills and more), it is the sequential part alone; `perf stat -e task-clock` gives all.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
