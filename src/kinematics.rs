@@ -288,6 +288,14 @@ impl Chain {
     /// Poses of frames 1..7 in base coordinates (frame `i` has joint `i` on its z axis).
     pub fn joint_frames(&self, q: &JointVector) -> [Pose; DOF] {
         let mut out = [Pose::identity(); DOF];
+        self.joint_frames_into(q, &mut out);
+        out
+    }
+
+    /// [`Chain::joint_frames`] written into `out` (the same values): an iterative solver
+    /// keeps its frames in place instead of moving a fresh array in every iteration.
+    #[inline]
+    pub fn joint_frames_into(&self, q: &JointVector, out: &mut [Pose; DOF]) {
         let mut rot = Matrix3::identity();
         let mut pos = Vector3::zeros();
         for i in 0..DOF {
@@ -304,7 +312,6 @@ impl Chain {
             pos += a2 * self.d[i];
             out[i] = Pose::from_parts(Translation3::from(pos), Rotation3::from_matrix_unchecked(rot));
         }
-        out
     }
 
     /// The flange in frame 7.
@@ -362,13 +369,23 @@ pub fn gram(j: &Jacobian) -> nalgebra::Matrix6<f64> {
 /// `link` (1-based; joints after it do not move it).
 pub fn jacobian_at(frames: &[Pose; DOF], p: &Vector3<f64>, link: usize) -> Jacobian {
     let mut j = Jacobian::zeros();
+    jacobian_at_into(frames, p, link, &mut j);
+    j
+}
+
+/// [`jacobian_at`] written into `j` (the same values; columns of joints after `link` are
+/// set to zero).
+#[inline]
+pub fn jacobian_at_into(frames: &[Pose; DOF], p: &Vector3<f64>, link: usize, j: &mut Jacobian) {
+    if link < DOF {
+        j.fill(0.0);
+    }
     for (i, f) in frames.iter().enumerate().take(link.min(DOF)) {
         let z = f.rotation.matrix().column(2).into_owned();
         let v = z.cross(&(p - f.translation.vector));
         j.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
         j.fixed_view_mut::<3, 1>(3, i).copy_from(&z);
     }
-    j
 }
 
 /// Small orientation change from `a` to `b` as a rotation vector in base coordinates,

@@ -352,6 +352,23 @@ struct ArmRt {
     joints: Option<JointArm>,
     /// Joint log (sample and true external wrench per cycle), when recording.
     log: Option<Vec<(JointSample, ArmWrench)>>,
+    /// The last task-frame pose with the TCP and task frame it was computed for: an arm at
+    /// rest needs no new Euler angles.
+    pose_cache: Option<(Isometry3<f64>, Isometry3<f64>, Pose)>,
+}
+
+impl ArmRt {
+    /// [`Arm::task_pose`], from the cache while neither the TCP nor the task frame moved.
+    fn task_pose(&mut self) -> Pose {
+        match self.pose_cache {
+            Some((tcp, frame, pose)) if tcp == self.arm.tcp && frame == self.arm.task_frame => pose,
+            _ => {
+                let pose = self.arm.task_pose();
+                self.pose_cache = Some((self.arm.tcp, self.arm.task_frame, pose));
+                pose
+            }
+        }
+    }
 }
 
 /// The simulated controller.
@@ -578,6 +595,7 @@ impl Simulator {
                 measured: [0.0; 6],
                 joints,
                 log: None,
+                pose_cache: None,
             })
             .collect::<Vec<_>>();
         let n = arms.len();
@@ -1093,10 +1111,10 @@ impl Simulator {
     }
 
     /// Builds the sample of arm `i` from a sensor reading (base frame).
-    fn make_sample(&self, i: usize, reading: Wrench, valid: bool) -> Sample {
+    fn make_sample(&mut self, i: usize, reading: Wrench, valid: bool) -> Sample {
         let mut state = [0.0; 12];
-        if let Some(a) = self.arms.get(i) {
-            let pose = a.arm.task_pose();
+        if let Some(a) = self.arms.get_mut(i) {
+            let pose = a.task_pose();
             let w = wrench_in_frame(&a.arm.task_frame, &reading);
             state[..6].copy_from_slice(&pose);
             state[6..].copy_from_slice(&w);

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{pose_to_iso, Pose};
 use crate::estimate::truth::{JointState, TruthModel};
 use crate::estimate::JointSample;
-use crate::kinematics::{jacobian_at, ArmModel, Chain, Jacobian, JointVector, Pose as ArmPose, Wrench as ArmWrench, DOF};
+use crate::kinematics::{jacobian_at, jacobian_at_into, ArmModel, Chain, Jacobian, JointVector, Pose as ArmPose, Wrench as ArmWrench, DOF};
 
 /// Position tolerance of the IK solution, m (0.1 um: finite differences of the angles
 /// must not see the solver's residual).
@@ -132,10 +132,11 @@ impl Kinematics {
         Kinematics { frames, pose, jacobian }
     }
 
+    /// [`Kinematics::at`] in place (no copies of the frames and the Jacobian).
     fn update(&mut self, chain: &Chain, q: &JointVector) {
-        self.frames = chain.joint_frames(q);
+        chain.joint_frames_into(q, &mut self.frames);
         self.pose = chain.tcp_pose(&self.frames);
-        self.jacobian = jacobian_at(&self.frames, &self.pose.translation.vector, DOF);
+        jacobian_at_into(&self.frames, &self.pose.translation.vector, DOF, &mut self.jacobian);
     }
 }
 
@@ -263,6 +264,15 @@ pub struct JointArm {
     /// the next cycle nor the torques and the estimator compute them again.
     kin: Kinematics,
     kin_valid: bool,
+    /// What the Newton iterations added to the first (linear) step in the last moving
+    /// cycle, and that cycle's TCP travel: the second-order part of the joint motion,
+    /// which changes little from one cycle to the next, so that the next cycle's seed
+    /// includes it and one check of the solution mostly suffices.
+    correction: JointVector,
+    last_travel: f64,
+    /// The TCP pose (cell frame) the arm was last found resting on, with `state.q`
+    /// unchanged since: the same pose again needs neither target nor error.
+    resting_at: Option<Isometry3<f64>>,
 }
 
 impl JointArm {
@@ -290,6 +300,9 @@ impl JointArm {
             logged: None,
             kin: Kinematics::at(&chain, &JointVector::zeros()),
             kin_valid: false,
+            correction: JointVector::zeros(),
+            last_travel: 0.0,
+            resting_at: None,
             chain,
             config,
         };
@@ -362,6 +375,13 @@ impl JointArm {
     /// previous angles (after a null-space step in proportion to the TCP travel), then speeds and accelerations by backward
     /// differences. On failure the joints keep their last angles and come to rest.
     pub fn track(&mut self, tcp: &Isometry3<f64>, dt: f64) -> Result<(), IkFailure> {
+        if self.kin_valid && self.resting_at.as_ref() == Some(tcp) {
+            // Still at rest on the same pose: what the check below found last cycle.
+            self.state.ddq = (JointVector::zeros() - self.state.dq) / dt;
+            self.state.dq = JointVector::zeros();
+            return Ok(());
+        }
+        self.resting_at = None;
         let target = self.to_arm(tcp);
         let q0 = self.state.q;
         if !self.kin_valid {
@@ -374,29 +394,47 @@ impl JointArm {
         // in proportion to the travel anyway), and the kinematics at hand seed the solver.
         // A moving arm takes the null-space step and the first Newton step together, both
         // from the kinematics at hand and one factorization of `J J^T + lambda^2 I`.
-        let (seed, known) = if travel > REST_TRAVEL {
+        // The seed adds last cycle's correction beyond the linear step, scaled with the
+        // square of the travel (it is the second-order part); the solver's convergence
+        // test is the same, so the solution is as accurate as without it.
+        let (seed, known, linear) = if travel > REST_TRAVEL {
             let err = Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z);
             let n = err.norm();
             let e = if n > MAX_STEP { err * (MAX_STEP / n) } else { err };
             match first_step(&self.kin.jacobian, &q0, &e, &self.config.model, NULL_SPACE_GAIN * travel) {
                 Some(step) => {
-                    let mut q = q0 + step;
+                    let linear = q0 + step;
+                    let ratio = if self.last_travel > 0.0 { (travel / self.last_travel).min(2.0) } else { 0.0 };
+                    let mut q = linear + self.correction * (ratio * ratio);
                     clamp_to_limits(&mut q, &self.config.model);
-                    (q, false)
+                    (q, false, Some(linear))
                 }
-                None => (q0, true),
+                None => (q0, true, None),
             }
         } else if ep.norm() < IK_POSITION_TOLERANCE && er.norm() < IK_ROTATION_TOLERANCE {
             // At rest on the target: what the solver's first check would find.
             self.kin_valid = true;
+            self.resting_at = Some(*tcp);
+            self.correction = JointVector::zeros();
+            self.last_travel = 0.0;
             self.state.ddq = (JointVector::zeros() - self.state.dq) / dt;
             self.state.dq = JointVector::zeros();
             return Ok(());
         } else {
-            (q0, true)
+            (q0, true, None)
         };
         let solved = solve_from(&self.chain, &self.config.model, &target, &seed, &mut self.kin, known, IK_ITERATIONS_PER_CYCLE);
         self.kin_valid = solved.is_ok();
+        match (&solved, linear) {
+            (Ok(q), Some(linear)) if q.iter().all(|v| v.is_finite()) => {
+                self.correction = q - linear;
+                self.last_travel = travel;
+            }
+            _ => {
+                self.correction = JointVector::zeros();
+                self.last_travel = 0.0;
+            }
+        }
         match solved {
             Ok(q) => {
                 let dq = (q - q0) / dt;
