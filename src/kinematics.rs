@@ -296,13 +296,30 @@ impl Chain {
     /// keeps its frames in place instead of moving a fresh array in every iteration.
     #[inline]
     pub fn joint_frames_into(&self, q: &JointVector, out: &mut [Pose; DOF]) {
+        let mut sc = [(0.0, 0.0); DOF];
+        for (i, v) in sc.iter_mut().enumerate() {
+            *v = self.joint_angle(q, i).sin_cos();
+        }
+        self.frames_from_sin_cos(&sc, out);
+    }
+
+    /// The DH angle of joint `i` (0-based) at `q`: the joint angle plus the row's offset.
+    #[inline]
+    pub fn joint_angle(&self, q: &JointVector, i: usize) -> f64 {
+        q[i] + self.offset[i]
+    }
+
+    /// [`Chain::joint_frames_into`] from the `(sin, cos)` of each DH angle
+    /// ([`Chain::joint_angle`]), for a caller that has them at hand.
+    #[inline]
+    pub fn frames_from_sin_cos(&self, sc: &[(f64, f64); DOF], out: &mut [Pose; DOF]) {
         let mut rot = Matrix3::identity();
         let mut pos = Vector3::zeros();
         for i in 0..DOF {
             // T_i = T_{i-1} * RotX(alpha) * TransX(a) * RotZ(q) * TransZ(d), written out
             // column-wise: both rotations mix only two columns, so each costs four scaled
             // column sums instead of a 3x3 product, and TransX(a) moves along column 0.
-            let (s, c) = (q[i] + self.offset[i]).sin_cos();
+            let (s, c) = sc[i];
             let [ca, sa] = self.twist[i];
             let (r0, r1, r2) = (rot.column(0).into_owned(), rot.column(1).into_owned(), rot.column(2).into_owned());
             pos += r0 * self.a[i];

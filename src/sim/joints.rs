@@ -114,6 +114,25 @@ pub fn solve(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVect
     solve_from(chain, model, target, seed, &mut kin, true, max_iterations)
 }
 
+/// Largest change of every DH angle (rad) since the last evaluation for which
+/// [`Kinematics::update`] carries the sines and cosines over by the angle-sum formula
+/// instead of evaluating them afresh.
+const CARRY_ANGLE: f64 = 1.0 / 64.0;
+/// Carried evaluations between two fresh ones, so that the rounding of the angle-sum
+/// formula (an ulp or two each time) cannot accumulate.
+const CARRY_EVALUATIONS: u32 = 16;
+
+/// `sin` and `cos` of `a + d` from `(sin a, cos a)`, for `|d| <= CARRY_ANGLE`: `sin d`
+/// and `cos d - 1` by their Taylor series, whose first omitted terms are below 1e-21 there,
+/// so the result is as accurate as a fresh `sin_cos` to an ulp or two.
+#[inline]
+fn sin_cos_carried((s0, c0): (f64, f64), d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+    let cm1 = -0.5 * d2 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+    (s0 + (s0 * cm1 + c0 * sd), c0 + (c0 * cm1 - s0 * sd))
+}
+
 /// Joint frames, TCP pose and TCP Jacobian at one configuration: what the solver, the
 /// real arm's torques and the estimator all need at the solution.
 #[derive(Debug, Clone, Copy)]
@@ -121,20 +140,37 @@ struct Kinematics {
     frames: [ArmPose; DOF],
     pose: ArmPose,
     jacobian: Jacobian,
+    /// The DH angles of this evaluation with their `(sin, cos)`, which the next one
+    /// starts from when it is close.
+    angles: [f64; DOF],
+    sin_cos: [(f64, f64); DOF],
+    /// Evaluations since the last fresh `sin_cos`.
+    carried: u32,
 }
 
 impl Kinematics {
     /// The same values as [`Chain::forward_and_jacobian`], with the frames kept.
     fn at(chain: &Chain, q: &JointVector) -> Kinematics {
+        let angles: [f64; DOF] = std::array::from_fn(|i| chain.joint_angle(q, i));
+        let sin_cos = angles.map(f64::sin_cos);
         let frames = chain.joint_frames(q);
         let pose = chain.tcp_pose(&frames);
         let jacobian = jacobian_at(&frames, &pose.translation.vector, DOF);
-        Kinematics { frames, pose, jacobian }
+        Kinematics { frames, pose, jacobian, angles, sin_cos, carried: 0 }
     }
 
-    /// [`Kinematics::at`] in place (no copies of the frames and the Jacobian).
+    /// The kinematics at `q`, in place (no copies of the frames and the Jacobian). The
+    /// joint motion of one control cycle or one Newton step is small, so the sines and
+    /// cosines mostly follow from the last evaluation's (see [`sin_cos_carried`]).
     fn update(&mut self, chain: &Chain, q: &JointVector) {
-        chain.joint_frames_into(q, &mut self.frames);
+        let angles: [f64; DOF] = std::array::from_fn(|i| chain.joint_angle(q, i));
+        let carry = self.carried < CARRY_EVALUATIONS && (0..DOF).all(|i| (angles[i] - self.angles[i]).abs() <= CARRY_ANGLE);
+        for i in 0..DOF {
+            self.sin_cos[i] = if carry { sin_cos_carried(self.sin_cos[i], angles[i] - self.angles[i]) } else { angles[i].sin_cos() };
+        }
+        self.angles = angles;
+        self.carried = if carry { self.carried + 1 } else { 0 };
+        chain.frames_from_sin_cos(&self.sin_cos, &mut self.frames);
         self.pose = chain.tcp_pose(&self.frames);
         jacobian_at_into(&self.frames, &self.pose.translation.vector, DOF, &mut self.jacobian);
     }
@@ -273,6 +309,8 @@ pub struct JointArm {
     /// The TCP pose (cell frame) the arm was last found resting on, with `state.q`
     /// unchanged since: the same pose again needs neither target nor error.
     resting_at: Option<Isometry3<f64>>,
+    /// The payload's wrench (see [`JointArm::payload_wrench`]), constant.
+    payload_wrench: ArmWrench,
 }
 
 impl JointArm {
@@ -303,9 +341,11 @@ impl JointArm {
             correction: JointVector::zeros(),
             last_travel: 0.0,
             resting_at: None,
+            payload_wrench: ArmWrench::zeros(),
             chain,
             config,
         };
+        arm.payload_wrench = arm.payload_wrench();
         let target = arm.to_arm(tcp);
         let seed = crate::estimate::report::ready_pose();
         let mut q = solve(&arm.chain, &arm.config.model, &target, &seed, IK_ITERATIONS_INITIAL)?;
@@ -469,7 +509,7 @@ impl JointArm {
     pub fn external_wrench(&self, applied: &[f64; 6]) -> ArmWrench {
         let f = self.vector_to_arm(&Vector3::new(-applied[0], -applied[1], -applied[2]));
         let t = self.vector_to_arm(&Vector3::new(-applied[3], -applied[4], -applied[5]));
-        ArmWrench::new(f.x, f.y, f.z, t.x, t.y, t.z) + self.payload_wrench()
+        ArmWrench::new(f.x, f.y, f.z, t.x, t.y, t.z) + self.payload_wrench
     }
 
     /// Measures one control cycle at `time`: the real arm's motor torques for the current
@@ -559,6 +599,42 @@ mod tests {
             arm.track(&end, dt).expect("reachable");
         }
         assert!(arm.state().dq.amax() < 1e-3, "{:?}", arm.state().dq);
+    }
+
+    /// The angle-sum carry of sines and cosines agrees with fresh ones to rounding, over
+    /// the whole range of steps it is used for.
+    #[test]
+    fn carried_sines_and_cosines_match_fresh_ones() {
+        for k in -40..=40 {
+            let a = 0.1 * k as f64;
+            for m in -16..=16 {
+                let d = CARRY_ANGLE * m as f64 / 16.0;
+                let (s, c) = sin_cos_carried(a.sin_cos(), d);
+                let (s1, c1) = (a + d).sin_cos();
+                assert!((s - s1).abs() < 1e-15 && (c - c1).abs() < 1e-15, "{a} {d}: {s} {s1} {c} {c1}");
+            }
+        }
+    }
+
+    /// Kinematics updated along a path of small steps (carried sines and cosines, with
+    /// fresh ones now and then, and a fresh evaluation after a large step) stay what a
+    /// fresh evaluation gives, to rounding.
+    #[test]
+    fn updated_kinematics_stay_the_fresh_ones() {
+        let chain = ArmModel::panda().chain();
+        let mut q = crate::estimate::report::ready_pose();
+        let mut kin = Kinematics::at(&chain, &q);
+        for k in 0..200 {
+            let step = if k == 100 { 0.3 } else { 0.004 };
+            q += JointVector::from_fn(|i, _| step * ((k * 7 + i * 3) as f64).sin());
+            kin.update(&chain, &q);
+            let fresh = Kinematics::at(&chain, &q);
+            for (a, b) in kin.frames.iter().zip(&fresh.frames) {
+                assert!((a.to_homogeneous() - b.to_homogeneous()).amax() < 1e-13, "{k}");
+            }
+            assert!((kin.pose.to_homogeneous() - fresh.pose.to_homogeneous()).amax() < 1e-13, "{k}");
+            assert!((kin.jacobian - fresh.jacobian).amax() < 1e-13, "{k}");
+        }
     }
 
     #[test]
