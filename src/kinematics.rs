@@ -364,22 +364,23 @@ impl Chain {
     }
 }
 
-/// `J J^T`, written out for the symmetric 6x6 result: half the products of a general
-/// matrix product (the estimator and the joint model's IK form it every moving cycle).
+/// `J J^T` (the estimator and the joint model's IK form it every moving cycle), as the
+/// sum of the columns' outer products: each entry is `sum_k J[r][k] J[c][k]` added up in
+/// the order of `k` from zero, as a dot product would, while the six-long columns go
+/// through the processor's vector registers.
 #[inline]
 pub fn gram(j: &Jacobian) -> nalgebra::Matrix6<f64> {
-    let mut a = nalgebra::Matrix6::zeros();
-    for r in 0..6 {
-        for c in 0..=r {
-            let mut sum = 0.0;
-            for k in 0..DOF {
-                sum += j[(r, k)] * j[(c, k)];
+    let mut a = [[0.0f64; 6]; 6];
+    for k in 0..DOF {
+        let col: [f64; 6] = std::array::from_fn(|r| j[(r, k)]);
+        for (c, out) in a.iter_mut().enumerate() {
+            let s = col[c];
+            for (o, x) in out.iter_mut().zip(&col) {
+                *o += x * s;
             }
-            a[(r, c)] = sum;
-            a[(c, r)] = sum;
         }
     }
-    a
+    nalgebra::Matrix6::from_fn(|r, c| a[c][r])
 }
 
 /// The geometric Jacobian of a point `p` (base coordinates) rigidly attached to link
