@@ -278,8 +278,11 @@ fn first_step(j: &Jacobian, q: &JointVector, e: &Vector6<f64>, model: &ArmModel,
     let grad = limit_gradient(q, model);
     let a = damped_gram(j);
     let c = a.cholesky()?;
-    let null = (grad - j.transpose() * c.solve(&(j * grad))) * amount;
-    let step = null + j.transpose() * c.solve(e);
+    // Both right-hand sides in one solve (column by column, as two solves would).
+    let y = c.solve(&nalgebra::Matrix6x2::from_columns(&[j * grad, *e]));
+    let jt = j.transpose();
+    let null = (grad - jt * y.column(0)) * amount;
+    let step = null + jt * y.column(1);
     step.iter().all(|v| v.is_finite()).then_some(step)
 }
 
