@@ -997,10 +997,9 @@ impl Simulator {
             let part = self.parts.get(h).map(|p| HeldPart { hold_offset: p.hold_offset, size: p.size, tilt: p.tilt, jam: p.jam });
             if let Some(part) = part {
                 let bottom = tcp + part.hold_offset;
+                // The geometric test first (it rejects most features, and both tests are
+                // pure), then whether the feature takes contacts at all.
                 for (si, s) in self.slots.iter().enumerate() {
-                    if !self.placed_active(&s.at) || self.is_ancestor(h, s.at.parent) {
-                        continue;
-                    }
                     let mouth = self.placed_world(&s.at);
                     let rel = bottom - mouth;
                     let depth = -rel.z;
@@ -1008,7 +1007,7 @@ impl Simulator {
                         && depth < s.params.depth + part.size[2]
                         && rel.x.abs() < 0.5 * (s.opening[0] + part.size[0])
                         && rel.y.abs() < 0.5 * (s.opening[1] + part.size[1]);
-                    if !inside {
+                    if !inside || !self.placed_active(&s.at) || self.is_ancestor(h, s.at.parent) {
                         continue;
                     }
                     info.slot = Some(si);
@@ -1046,12 +1045,9 @@ impl Simulator {
                     break;
                 }
                 for fx in &self.fixtures {
-                    if !self.fixture_takes(fx, h) {
-                        continue;
-                    }
                     let surf = self.placed_world(&fx.at);
                     let rel = bottom - surf;
-                    if (rel.x * rel.x + rel.y * rel.y).sqrt() <= fx.radius && rel.z < 0.0 && rel.z > -part.size[2] {
+                    if (rel.x * rel.x + rel.y * rel.y).sqrt() <= fx.radius && rel.z < 0.0 && rel.z > -part.size[2] && self.fixture_takes(fx, h) {
                         let g = spring_damper(-rel.z, -vel.z, fx.stiffness, fx.damping);
                         f.z -= g;
                         info.ground |= g > 0.0;
@@ -1066,12 +1062,9 @@ impl Simulator {
         // The pusher (the TCP) on latches.
         let mut snapped = Vec::new();
         for (li, l) in self.latches.iter().enumerate() {
-            if !self.placed_active(&l.at) {
-                continue;
-            }
             let top = self.placed_world(&l.at);
             let rel = tcp - top;
-            if (rel.x * rel.x + rel.y * rel.y).sqrt() > l.radius || rel.z >= 0.0 {
+            if (rel.x * rel.x + rel.y * rel.y).sqrt() > l.radius || rel.z >= 0.0 || !self.placed_active(&l.at) {
                 continue;
             }
             let z = -rel.z;
