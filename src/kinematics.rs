@@ -288,13 +288,38 @@ impl Chain {
     /// Poses of frames 1..7 in base coordinates (frame `i` has joint `i` on its z axis).
     pub fn joint_frames(&self, q: &JointVector) -> [Pose; DOF] {
         let mut out = [Pose::identity(); DOF];
+        self.joint_frames_into(q, &mut out);
+        out
+    }
+
+    /// [`Chain::joint_frames`] written into `out` (the same values): an iterative solver
+    /// keeps its frames in place instead of moving a fresh array in every iteration.
+    #[inline]
+    pub fn joint_frames_into(&self, q: &JointVector, out: &mut [Pose; DOF]) {
+        let mut sc = [(0.0, 0.0); DOF];
+        for (i, v) in sc.iter_mut().enumerate() {
+            *v = self.joint_angle(q, i).sin_cos();
+        }
+        self.frames_from_sin_cos(&sc, out);
+    }
+
+    /// The DH angle of joint `i` (0-based) at `q`: the joint angle plus the row's offset.
+    #[inline]
+    pub fn joint_angle(&self, q: &JointVector, i: usize) -> f64 {
+        q[i] + self.offset[i]
+    }
+
+    /// [`Chain::joint_frames_into`] from the `(sin, cos)` of each DH angle
+    /// ([`Chain::joint_angle`]), for a caller that has them at hand.
+    #[inline]
+    pub fn frames_from_sin_cos(&self, sc: &[(f64, f64); DOF], out: &mut [Pose; DOF]) {
         let mut rot = Matrix3::identity();
         let mut pos = Vector3::zeros();
         for i in 0..DOF {
             // T_i = T_{i-1} * RotX(alpha) * TransX(a) * RotZ(q) * TransZ(d), written out
             // column-wise: both rotations mix only two columns, so each costs four scaled
             // column sums instead of a 3x3 product, and TransX(a) moves along column 0.
-            let (s, c) = (q[i] + self.offset[i]).sin_cos();
+            let (s, c) = sc[i];
             let [ca, sa] = self.twist[i];
             let (r0, r1, r2) = (rot.column(0).into_owned(), rot.column(1).into_owned(), rot.column(2).into_owned());
             pos += r0 * self.a[i];
@@ -304,7 +329,6 @@ impl Chain {
             pos += a2 * self.d[i];
             out[i] = Pose::from_parts(Translation3::from(pos), Rotation3::from_matrix_unchecked(rot));
         }
-        out
     }
 
     /// The flange in frame 7.
@@ -340,35 +364,46 @@ impl Chain {
     }
 }
 
-/// `J J^T`, written out for the symmetric 6x6 result: half the products of a general
-/// matrix product (the estimator and the joint model's IK form it every moving cycle).
+/// `J J^T` (the estimator and the joint model's IK form it every moving cycle), as the
+/// sum of the columns' outer products: each entry is `sum_k J[r][k] J[c][k]` added up in
+/// the order of `k` from zero, as a dot product would, while the six-long columns go
+/// through the processor's vector registers.
 #[inline]
 pub fn gram(j: &Jacobian) -> nalgebra::Matrix6<f64> {
-    let mut a = nalgebra::Matrix6::zeros();
-    for r in 0..6 {
-        for c in 0..=r {
-            let mut sum = 0.0;
-            for k in 0..DOF {
-                sum += j[(r, k)] * j[(c, k)];
+    let mut a = [[0.0f64; 6]; 6];
+    for k in 0..DOF {
+        let col: [f64; 6] = std::array::from_fn(|r| j[(r, k)]);
+        for (c, out) in a.iter_mut().enumerate() {
+            let s = col[c];
+            for (o, x) in out.iter_mut().zip(&col) {
+                *o += x * s;
             }
-            a[(r, c)] = sum;
-            a[(c, r)] = sum;
         }
     }
-    a
+    nalgebra::Matrix6::from_fn(|r, c| a[c][r])
 }
 
 /// The geometric Jacobian of a point `p` (base coordinates) rigidly attached to link
 /// `link` (1-based; joints after it do not move it).
 pub fn jacobian_at(frames: &[Pose; DOF], p: &Vector3<f64>, link: usize) -> Jacobian {
     let mut j = Jacobian::zeros();
+    jacobian_at_into(frames, p, link, &mut j);
+    j
+}
+
+/// [`jacobian_at`] written into `j` (the same values; columns of joints after `link` are
+/// set to zero).
+#[inline]
+pub fn jacobian_at_into(frames: &[Pose; DOF], p: &Vector3<f64>, link: usize, j: &mut Jacobian) {
+    if link < DOF {
+        j.fill(0.0);
+    }
     for (i, f) in frames.iter().enumerate().take(link.min(DOF)) {
         let z = f.rotation.matrix().column(2).into_owned();
         let v = z.cross(&(p - f.translation.vector));
         j.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
         j.fixed_view_mut::<3, 1>(3, i).copy_from(&z);
     }
-    j
 }
 
 /// Small orientation change from `a` to `b` as a rotation vector in base coordinates,

@@ -352,6 +352,23 @@ struct ArmRt {
     joints: Option<JointArm>,
     /// Joint log (sample and true external wrench per cycle), when recording.
     log: Option<Vec<(JointSample, ArmWrench)>>,
+    /// The last task-frame pose with the TCP and task frame it was computed for: an arm at
+    /// rest needs no new Euler angles.
+    pose_cache: Option<(Isometry3<f64>, Isometry3<f64>, Pose)>,
+}
+
+impl ArmRt {
+    /// [`Arm::task_pose`], from the cache while neither the TCP nor the task frame moved.
+    fn task_pose(&mut self) -> Pose {
+        match self.pose_cache {
+            Some((tcp, frame, pose)) if tcp == self.arm.tcp && frame == self.arm.task_frame => pose,
+            _ => {
+                let pose = self.arm.task_pose();
+                self.pose_cache = Some((self.arm.tcp, self.arm.task_frame, pose));
+                pose
+            }
+        }
+    }
 }
 
 /// The simulated controller.
@@ -578,6 +595,7 @@ impl Simulator {
                 measured: [0.0; 6],
                 joints,
                 log: None,
+                pose_cache: None,
             })
             .collect::<Vec<_>>();
         let n = arms.len();
@@ -979,10 +997,9 @@ impl Simulator {
             let part = self.parts.get(h).map(|p| HeldPart { hold_offset: p.hold_offset, size: p.size, tilt: p.tilt, jam: p.jam });
             if let Some(part) = part {
                 let bottom = tcp + part.hold_offset;
+                // The geometric test first (it rejects most features, and both tests are
+                // pure), then whether the feature takes contacts at all.
                 for (si, s) in self.slots.iter().enumerate() {
-                    if !self.placed_active(&s.at) || self.is_ancestor(h, s.at.parent) {
-                        continue;
-                    }
                     let mouth = self.placed_world(&s.at);
                     let rel = bottom - mouth;
                     let depth = -rel.z;
@@ -990,7 +1007,7 @@ impl Simulator {
                         && depth < s.params.depth + part.size[2]
                         && rel.x.abs() < 0.5 * (s.opening[0] + part.size[0])
                         && rel.y.abs() < 0.5 * (s.opening[1] + part.size[1]);
-                    if !inside {
+                    if !inside || !self.placed_active(&s.at) || self.is_ancestor(h, s.at.parent) {
                         continue;
                     }
                     info.slot = Some(si);
@@ -1028,12 +1045,9 @@ impl Simulator {
                     break;
                 }
                 for fx in &self.fixtures {
-                    if !self.fixture_takes(fx, h) {
-                        continue;
-                    }
                     let surf = self.placed_world(&fx.at);
                     let rel = bottom - surf;
-                    if (rel.x * rel.x + rel.y * rel.y).sqrt() <= fx.radius && rel.z < 0.0 && rel.z > -part.size[2] {
+                    if (rel.x * rel.x + rel.y * rel.y).sqrt() <= fx.radius && rel.z < 0.0 && rel.z > -part.size[2] && self.fixture_takes(fx, h) {
                         let g = spring_damper(-rel.z, -vel.z, fx.stiffness, fx.damping);
                         f.z -= g;
                         info.ground |= g > 0.0;
@@ -1048,12 +1062,9 @@ impl Simulator {
         // The pusher (the TCP) on latches.
         let mut snapped = Vec::new();
         for (li, l) in self.latches.iter().enumerate() {
-            if !self.placed_active(&l.at) {
-                continue;
-            }
             let top = self.placed_world(&l.at);
             let rel = tcp - top;
-            if (rel.x * rel.x + rel.y * rel.y).sqrt() > l.radius || rel.z >= 0.0 {
+            if (rel.x * rel.x + rel.y * rel.y).sqrt() > l.radius || rel.z >= 0.0 || !self.placed_active(&l.at) {
                 continue;
             }
             let z = -rel.z;
@@ -1093,10 +1104,10 @@ impl Simulator {
     }
 
     /// Builds the sample of arm `i` from a sensor reading (base frame).
-    fn make_sample(&self, i: usize, reading: Wrench, valid: bool) -> Sample {
+    fn make_sample(&mut self, i: usize, reading: Wrench, valid: bool) -> Sample {
         let mut state = [0.0; 12];
-        if let Some(a) = self.arms.get(i) {
-            let pose = a.arm.task_pose();
+        if let Some(a) = self.arms.get_mut(i) {
+            let pose = a.task_pose();
             let w = wrench_in_frame(&a.arm.task_frame, &reading);
             state[..6].copy_from_slice(&pose);
             state[6..].copy_from_slice(&w);

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{pose_to_iso, Pose};
 use crate::estimate::truth::{JointState, TruthModel};
 use crate::estimate::JointSample;
-use crate::kinematics::{jacobian_at, ArmModel, Chain, Jacobian, JointVector, Pose as ArmPose, Wrench as ArmWrench, DOF};
+use crate::kinematics::{jacobian_at, jacobian_at_into, ArmModel, Chain, Jacobian, JointVector, Pose as ArmPose, Wrench as ArmWrench, DOF};
 
 /// Position tolerance of the IK solution, m (0.1 um: finite differences of the angles
 /// must not see the solver's residual).
@@ -114,6 +114,25 @@ pub fn solve(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVect
     solve_from(chain, model, target, seed, &mut kin, true, max_iterations)
 }
 
+/// Largest change of every DH angle (rad) since the last evaluation for which
+/// [`Kinematics::update`] carries the sines and cosines over by the angle-sum formula
+/// instead of evaluating them afresh.
+const CARRY_ANGLE: f64 = 1.0 / 64.0;
+/// Carried evaluations between two fresh ones, so that the rounding of the angle-sum
+/// formula (an ulp or two each time) cannot accumulate.
+const CARRY_EVALUATIONS: u32 = 16;
+
+/// `sin` and `cos` of `a + d` from `(sin a, cos a)`, for `|d| <= CARRY_ANGLE`: `sin d`
+/// and `cos d - 1` by their Taylor series, whose first omitted terms are below 1e-21 there,
+/// so the result is as accurate as a fresh `sin_cos` to an ulp or two.
+#[inline]
+fn sin_cos_carried((s0, c0): (f64, f64), d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+    let cm1 = -0.5 * d2 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+    (s0 + (s0 * cm1 + c0 * sd), c0 + (c0 * cm1 - s0 * sd))
+}
+
 /// Joint frames, TCP pose and TCP Jacobian at one configuration: what the solver, the
 /// real arm's torques and the estimator all need at the solution.
 #[derive(Debug, Clone, Copy)]
@@ -121,21 +140,39 @@ struct Kinematics {
     frames: [ArmPose; DOF],
     pose: ArmPose,
     jacobian: Jacobian,
+    /// The DH angles of this evaluation with their `(sin, cos)`, which the next one
+    /// starts from when it is close.
+    angles: [f64; DOF],
+    sin_cos: [(f64, f64); DOF],
+    /// Evaluations since the last fresh `sin_cos`.
+    carried: u32,
 }
 
 impl Kinematics {
     /// The same values as [`Chain::forward_and_jacobian`], with the frames kept.
     fn at(chain: &Chain, q: &JointVector) -> Kinematics {
+        let angles: [f64; DOF] = std::array::from_fn(|i| chain.joint_angle(q, i));
+        let sin_cos = angles.map(f64::sin_cos);
         let frames = chain.joint_frames(q);
         let pose = chain.tcp_pose(&frames);
         let jacobian = jacobian_at(&frames, &pose.translation.vector, DOF);
-        Kinematics { frames, pose, jacobian }
+        Kinematics { frames, pose, jacobian, angles, sin_cos, carried: 0 }
     }
 
+    /// The kinematics at `q`, in place (no copies of the frames and the Jacobian). The
+    /// joint motion of one control cycle or one Newton step is small, so the sines and
+    /// cosines mostly follow from the last evaluation's (see [`sin_cos_carried`]).
     fn update(&mut self, chain: &Chain, q: &JointVector) {
-        self.frames = chain.joint_frames(q);
+        let angles: [f64; DOF] = std::array::from_fn(|i| chain.joint_angle(q, i));
+        let carry = self.carried < CARRY_EVALUATIONS && (0..DOF).all(|i| (angles[i] - self.angles[i]).abs() <= CARRY_ANGLE);
+        for i in 0..DOF {
+            self.sin_cos[i] = if carry { sin_cos_carried(self.sin_cos[i], angles[i] - self.angles[i]) } else { angles[i].sin_cos() };
+        }
+        self.angles = angles;
+        self.carried = if carry { self.carried + 1 } else { 0 };
+        chain.frames_from_sin_cos(&self.sin_cos, &mut self.frames);
         self.pose = chain.tcp_pose(&self.frames);
-        self.jacobian = jacobian_at(&self.frames, &self.pose.translation.vector, DOF);
+        jacobian_at_into(&self.frames, &self.pose.translation.vector, DOF, &mut self.jacobian);
     }
 }
 
@@ -241,8 +278,11 @@ fn first_step(j: &Jacobian, q: &JointVector, e: &Vector6<f64>, model: &ArmModel,
     let grad = limit_gradient(q, model);
     let a = damped_gram(j);
     let c = a.cholesky()?;
-    let null = (grad - j.transpose() * c.solve(&(j * grad))) * amount;
-    let step = null + j.transpose() * c.solve(e);
+    // Both right-hand sides in one solve (column by column, as two solves would).
+    let y = c.solve(&nalgebra::Matrix6x2::from_columns(&[j * grad, *e]));
+    let jt = j.transpose();
+    let null = (grad - jt * y.column(0)) * amount;
+    let step = null + jt * y.column(1);
     step.iter().all(|v| v.is_finite()).then_some(step)
 }
 
@@ -263,6 +303,17 @@ pub struct JointArm {
     /// the next cycle nor the torques and the estimator compute them again.
     kin: Kinematics,
     kin_valid: bool,
+    /// What the Newton iterations added to the first (linear) step in the last moving
+    /// cycle, and that cycle's TCP travel: the second-order part of the joint motion,
+    /// which changes little from one cycle to the next, so that the next cycle's seed
+    /// includes it and one check of the solution mostly suffices.
+    correction: JointVector,
+    last_travel: f64,
+    /// The TCP pose (cell frame) the arm was last found resting on, with `state.q`
+    /// unchanged since: the same pose again needs neither target nor error.
+    resting_at: Option<Isometry3<f64>>,
+    /// The payload's wrench (see [`JointArm::payload_wrench`]), constant.
+    payload_wrench: ArmWrench,
 }
 
 impl JointArm {
@@ -290,9 +341,14 @@ impl JointArm {
             logged: None,
             kin: Kinematics::at(&chain, &JointVector::zeros()),
             kin_valid: false,
+            correction: JointVector::zeros(),
+            last_travel: 0.0,
+            resting_at: None,
+            payload_wrench: ArmWrench::zeros(),
             chain,
             config,
         };
+        arm.payload_wrench = arm.payload_wrench();
         let target = arm.to_arm(tcp);
         let seed = crate::estimate::report::ready_pose();
         let mut q = solve(&arm.chain, &arm.config.model, &target, &seed, IK_ITERATIONS_INITIAL)?;
@@ -362,6 +418,13 @@ impl JointArm {
     /// previous angles (after a null-space step in proportion to the TCP travel), then speeds and accelerations by backward
     /// differences. On failure the joints keep their last angles and come to rest.
     pub fn track(&mut self, tcp: &Isometry3<f64>, dt: f64) -> Result<(), IkFailure> {
+        if self.kin_valid && self.resting_at.as_ref() == Some(tcp) {
+            // Still at rest on the same pose: what the check below found last cycle.
+            self.state.ddq = (JointVector::zeros() - self.state.dq) / dt;
+            self.state.dq = JointVector::zeros();
+            return Ok(());
+        }
+        self.resting_at = None;
         let target = self.to_arm(tcp);
         let q0 = self.state.q;
         if !self.kin_valid {
@@ -374,29 +437,47 @@ impl JointArm {
         // in proportion to the travel anyway), and the kinematics at hand seed the solver.
         // A moving arm takes the null-space step and the first Newton step together, both
         // from the kinematics at hand and one factorization of `J J^T + lambda^2 I`.
-        let (seed, known) = if travel > REST_TRAVEL {
+        // The seed adds last cycle's correction beyond the linear step, scaled with the
+        // square of the travel (it is the second-order part); the solver's convergence
+        // test is the same, so the solution is as accurate as without it.
+        let (seed, known, linear) = if travel > REST_TRAVEL {
             let err = Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z);
             let n = err.norm();
             let e = if n > MAX_STEP { err * (MAX_STEP / n) } else { err };
             match first_step(&self.kin.jacobian, &q0, &e, &self.config.model, NULL_SPACE_GAIN * travel) {
                 Some(step) => {
-                    let mut q = q0 + step;
+                    let linear = q0 + step;
+                    let ratio = if self.last_travel > 0.0 { (travel / self.last_travel).min(2.0) } else { 0.0 };
+                    let mut q = linear + self.correction * (ratio * ratio);
                     clamp_to_limits(&mut q, &self.config.model);
-                    (q, false)
+                    (q, false, Some(linear))
                 }
-                None => (q0, true),
+                None => (q0, true, None),
             }
         } else if ep.norm() < IK_POSITION_TOLERANCE && er.norm() < IK_ROTATION_TOLERANCE {
             // At rest on the target: what the solver's first check would find.
             self.kin_valid = true;
+            self.resting_at = Some(*tcp);
+            self.correction = JointVector::zeros();
+            self.last_travel = 0.0;
             self.state.ddq = (JointVector::zeros() - self.state.dq) / dt;
             self.state.dq = JointVector::zeros();
             return Ok(());
         } else {
-            (q0, true)
+            (q0, true, None)
         };
         let solved = solve_from(&self.chain, &self.config.model, &target, &seed, &mut self.kin, known, IK_ITERATIONS_PER_CYCLE);
         self.kin_valid = solved.is_ok();
+        match (&solved, linear) {
+            (Ok(q), Some(linear)) if q.iter().all(|v| v.is_finite()) => {
+                self.correction = q - linear;
+                self.last_travel = travel;
+            }
+            _ => {
+                self.correction = JointVector::zeros();
+                self.last_travel = 0.0;
+            }
+        }
         match solved {
             Ok(q) => {
                 let dq = (q - q0) / dt;
@@ -431,7 +512,7 @@ impl JointArm {
     pub fn external_wrench(&self, applied: &[f64; 6]) -> ArmWrench {
         let f = self.vector_to_arm(&Vector3::new(-applied[0], -applied[1], -applied[2]));
         let t = self.vector_to_arm(&Vector3::new(-applied[3], -applied[4], -applied[5]));
-        ArmWrench::new(f.x, f.y, f.z, t.x, t.y, t.z) + self.payload_wrench()
+        ArmWrench::new(f.x, f.y, f.z, t.x, t.y, t.z) + self.payload_wrench
     }
 
     /// Measures one control cycle at `time`: the real arm's motor torques for the current
@@ -521,6 +602,42 @@ mod tests {
             arm.track(&end, dt).expect("reachable");
         }
         assert!(arm.state().dq.amax() < 1e-3, "{:?}", arm.state().dq);
+    }
+
+    /// The angle-sum carry of sines and cosines agrees with fresh ones to rounding, over
+    /// the whole range of steps it is used for.
+    #[test]
+    fn carried_sines_and_cosines_match_fresh_ones() {
+        for k in -40..=40 {
+            let a = 0.1 * k as f64;
+            for m in -16..=16 {
+                let d = CARRY_ANGLE * m as f64 / 16.0;
+                let (s, c) = sin_cos_carried(a.sin_cos(), d);
+                let (s1, c1) = (a + d).sin_cos();
+                assert!((s - s1).abs() < 1e-15 && (c - c1).abs() < 1e-15, "{a} {d}: {s} {s1} {c} {c1}");
+            }
+        }
+    }
+
+    /// Kinematics updated along a path of small steps (carried sines and cosines, with
+    /// fresh ones now and then, and a fresh evaluation after a large step) stay what a
+    /// fresh evaluation gives, to rounding.
+    #[test]
+    fn updated_kinematics_stay_the_fresh_ones() {
+        let chain = ArmModel::panda().chain();
+        let mut q = crate::estimate::report::ready_pose();
+        let mut kin = Kinematics::at(&chain, &q);
+        for k in 0..200 {
+            let step = if k == 100 { 0.3 } else { 0.004 };
+            q += JointVector::from_fn(|i, _| step * ((k * 7 + i * 3) as f64).sin());
+            kin.update(&chain, &q);
+            let fresh = Kinematics::at(&chain, &q);
+            for (a, b) in kin.frames.iter().zip(&fresh.frames) {
+                assert!((a.to_homogeneous() - b.to_homogeneous()).amax() < 1e-13, "{k}");
+            }
+            assert!((kin.pose.to_homogeneous() - fresh.pose.to_homogeneous()).amax() < 1e-13, "{k}");
+            assert!((kin.jacobian - fresh.jacobian).amax() < 1e-13, "{k}");
+        }
     }
 
     #[test]
