@@ -8,6 +8,7 @@ pub mod ast;
 pub mod cell;
 pub mod check;
 pub mod controller;
+pub mod decimal;
 pub mod diagnostic;
 pub mod dims;
 pub mod estimate;

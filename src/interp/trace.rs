@@ -223,9 +223,12 @@ fn field(s: &str) -> std::borrow::Cow<'_, str> {
 pub fn csv_line(program: &Program, row: &TraceRow, out: &mut String) {
     use std::fmt::Write as _;
     let Some(n) = names(program, row) else { return };
-    let _ = write!(out, "{:.3},{},{},{},{},{}", row.time, n.arm, n.step, field(&n.skill), field(n.part), field(n.state));
+    crate::decimal::push_fixed(out, row.time, 3);
+    let _ = write!(out, ",{},{},{},{},{}", n.arm, n.step, field(&n.skill), field(n.part), field(n.state));
     for v in row.current.iter().chain(row.desired.iter()) {
-        let _ = write!(out, ",{:.4}", v + 0.0);
+        out.push(',');
+        // `+ 0.0` turns -0 into 0, so an exact zero never prints as "-0.0000".
+        crate::decimal::push_fixed(out, v + 0.0, 4);
     }
     let _ = writeln!(out, ",{},{},{}", deviation_names(row.deviation), u8::from(row.wrench_valid), field(&n.fired));
 }
