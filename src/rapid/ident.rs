@@ -272,6 +272,34 @@ fn range(text: &str, (a, b): (usize, usize)) -> &str {
     text.get(a..b).unwrap_or("")
 }
 
+/// Writes the lookup key of (`prefix`, `parts`) into `scratch` and returns its hash. Each
+/// part goes in with its length in front: parts are plan and cell text and may contain any
+/// character, and two different part lists must never share a key (they would share a name).
+fn write_key(scratch: &mut String, prefix: &str, parts: &[&str]) -> u64 {
+    scratch.clear();
+    scratch.push_str(prefix);
+    scratch.push('\u{1e}');
+    let mut len = itoa::Buffer::new();
+    for p in parts {
+        scratch.push_str(len.format(p.len()));
+        scratch.push(':');
+        scratch.push_str(p);
+    }
+    fx(scratch.as_bytes())
+}
+
+/// The name recorded for `key` (with hash `hash`) in a key table over the arena `keys`.
+fn find_given(given: &HashTable<Given>, keys: &str, hash: u64, key: &str) -> Option<(usize, usize)> {
+    given.find(hash, |g| g.hash == hash && range(keys, g.key) == key).map(|g| g.name)
+}
+
+/// Records `name` for a `key` the table does not have yet.
+fn record_given(given: &mut HashTable<Given>, keys: &mut String, hash: u64, key: &str, name: (usize, usize)) {
+    let start = keys.len();
+    keys.push_str(key);
+    given.insert_unique(hash, Given { hash, key: (start, keys.len()), name }, |g| g.hash);
+}
+
 impl Namer {
     /// A namer with nothing allocated.
     pub fn new() -> Self {
@@ -333,26 +361,12 @@ impl Namer {
     /// [`Namer::name`] without copying the name out.
     pub fn name_ref(&mut self, prefix: &str, parts: &[&str]) -> &str {
         let mut scratch = std::mem::take(&mut self.scratch);
-        scratch.clear();
-        scratch.push_str(prefix);
-        scratch.push('\u{1e}');
-        for (i, p) in parts.iter().enumerate() {
-            if i > 0 {
-                scratch.push('\u{1f}');
-            }
-            scratch.push_str(p);
-        }
-        let hash = fx(scratch.as_bytes());
-        let keys = &self.keys;
-        let found = self.given.find(hash, |g| g.hash == hash && range(keys, g.key) == scratch.as_str()).map(|g| g.name);
-        let at = match found {
+        let hash = write_key(&mut scratch, prefix, parts);
+        let at = match find_given(&self.given, &self.keys, hash, &scratch) {
             Some(at) => at,
             None => {
                 let at = self.allocate(prefix, &PartsPrefix::EMPTY, parts);
-                let start = self.keys.len();
-                self.keys.push_str(&scratch);
-                let key = (start, self.keys.len());
-                self.given.insert_unique(hash, Given { hash, key, name: at }, |g| g.hash);
+                record_given(&mut self.given, &mut self.keys, hash, &scratch, at);
                 at
             }
         };
@@ -516,31 +530,17 @@ impl<'a> LocalNamer<'a> {
     /// [`Namer::name_ref`]: a key the base has given keeps the base's name.
     pub fn name_ref(&mut self, prefix: &str, parts: &[&str]) -> &str {
         let mut scratch = std::mem::take(&mut self.scratch);
-        scratch.clear();
-        scratch.push_str(prefix);
-        scratch.push('\u{1e}');
-        for (i, p) in parts.iter().enumerate() {
-            if i > 0 {
-                scratch.push('\u{1f}');
-            }
-            scratch.push_str(p);
-        }
-        let hash = fx(scratch.as_bytes());
+        let hash = write_key(&mut scratch, prefix, parts);
         let base = self.base;
-        if let Some(g) = base.given.find(hash, |g| g.hash == hash && range(&base.keys, g.key) == scratch.as_str()) {
+        if let Some(name) = find_given(&base.given, &base.keys, hash, &scratch) {
             self.scratch = scratch;
-            return range(&base.names, g.name);
+            return range(&base.names, name);
         }
-        let keys = &self.keys;
-        let found = self.given.find(hash, |g| g.hash == hash && range(keys, g.key) == scratch.as_str()).map(|g| g.name);
-        let at = match found {
+        let at = match find_given(&self.given, &self.keys, hash, &scratch) {
             Some(at) => at,
             None => {
                 let at = self.allocate(prefix, &PartsPrefix::EMPTY, parts);
-                let start = self.keys.len();
-                self.keys.push_str(&scratch);
-                let key = (start, self.keys.len());
-                self.given.insert_unique(hash, Given { hash, key, name: at }, |g| g.hash);
+                record_given(&mut self.given, &mut self.keys, hash, &scratch, at);
                 at
             }
         };

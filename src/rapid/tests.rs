@@ -53,6 +53,19 @@ fn names_are_legal_unique_and_deterministic() {
 }
 
 #[test]
+fn part_lists_that_join_alike_are_different_keys() {
+    // Plan and cell text may contain the characters a naive key would use as separators.
+    let mut n = Namer::new();
+    let joined = n.name("t_", &["a\u{1f}b"]);
+    let split = n.name("t_", &["a", "b"]);
+    let shifted = n.name("t_", &["a\u{1f}", "b"]);
+    assert_ne!(joined.to_ascii_lowercase(), split.to_ascii_lowercase());
+    assert_ne!(split.to_ascii_lowercase(), shifted.to_ascii_lowercase());
+    assert_ne!(joined.to_ascii_lowercase(), shifted.to_ascii_lowercase());
+    assert_eq!(n.name("t_", &["a", "b"]), split);
+}
+
+#[test]
 fn reserved_names_stay_taken() {
     let mut n = Namer::new();
     n.reserve("n_state");
