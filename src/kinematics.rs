@@ -303,7 +303,8 @@ impl Chain {
         self.frames_from_sin_cos(&sc, out);
     }
 
-    /// The DH angle of joint `i` (0-based) at `q`: the joint angle plus the row's offset.
+    /// The DH angle of joint `i` (0-based, `i < DOF`; panics otherwise) at `q`: the joint
+    /// angle plus the row's offset.
     #[inline]
     pub fn joint_angle(&self, q: &JointVector, i: usize) -> f64 {
         q[i] + self.offset[i]

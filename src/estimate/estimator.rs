@@ -326,7 +326,8 @@ fn finite(f: Wrench) -> Result<Wrench, EstimateError> {
 /// `s_6^2 = lambda_min(J J^T) = 1 / ||L^-1||_2^2 >= 1 / ||L^-1||_F^2`, a lower bound
 /// `s` of `s_6`. The ball's radius is the `e` at which the bound falls to twice the
 /// threshold: `e = s (1 - (2 t / w)^(1/6))`. Inside it `w(J') >= 2 t`, so the check's
-/// computed manipulability (within far less than a factor 2 of the exact one) passes.
+/// computed manipulability (within far less than a factor 2 of the exact one while the
+/// ball is well conditioned, see [`Clearance::new`]) passes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Clearance {
     centre: Jacobian,
@@ -361,7 +362,14 @@ impl Clearance {
         // A little below the bound, for the rounding of the factor and of this sum.
         let s_min = 0.999 / inv2.sqrt();
         let radius = s_min * (1.0 - (target / w).powf(1.0 / 6.0));
-        (radius.is_finite() && radius > 0.0).then_some(Clearance { centre: *j, radius2: radius * radius, threshold })
+        // The factor-2 margin covers the check's rounding only while every Jacobian in
+        // the ball is far from singular on the scale of f64: Cholesky's relative error in
+        // `lambda_min(J J^T)` grows like `42 eps cond(J)^2`. Requiring
+        // `(s_6 - e)^2 >= 1e3 eps ||J'||_F^2` keeps it below 5 %, whatever threshold the
+        // estimator was given.
+        let reach = j.norm() + radius;
+        let well_conditioned = (s_min - radius).powi(2) >= 1e3 * f64::EPSILON * reach * reach;
+        (radius.is_finite() && radius > 0.0 && well_conditioned).then_some(Clearance { centre: *j, radius2: radius * radius, threshold })
     }
 
     /// Whether `j` is inside the ball for this `threshold`.

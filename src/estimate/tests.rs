@@ -842,4 +842,11 @@ fn a_clearance_is_proven_and_skips_only_checks_that_pass() {
     bad[(2, 3)] = f64::NAN;
     assert!(!c.covers(&bad, est.min_manipulability()));
     assert!(!c.covers(&j, 2.0 * est.min_manipulability()), "another threshold");
+    // Near a singular pose with a threshold tiny enough that the check still passes, the
+    // check's rounding could exceed the factor-2 margin: no clearance is offered there.
+    let near = chain.jacobian(&JointVector::repeat(1e-7));
+    let tiny = Estimator::new(&arm, FrictionModel::default(), Method::Weighted(w)).unwrap().with_min_manipulability(1e-300);
+    let mut clearance = None;
+    assert!(tiny.estimate_with_clearance(&near, &JointVector::repeat(0.1), &JointVector::zeros(), &mut clearance).is_ok());
+    assert!(clearance.is_none(), "an ill-conditioned Jacobian gets no clearance");
 }

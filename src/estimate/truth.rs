@@ -369,6 +369,13 @@ impl Link {
         Vector3::new(self.c * u.x + self.s * v1, self.c * v1 - self.s * u.x, v2)
     }
 
+    /// `R u`, lane by lane: a vector of this link's frame in the parent frame.
+    #[inline(always)]
+    fn lanes_to_parent<const N: usize>(&self, u: &Lanes<N>) -> Lanes<N> {
+        let v0: [f64; N] = std::array::from_fn(|k| self.c * u[0][k] - self.s * u[1][k]);
+        let v1: [f64; N] = std::array::from_fn(|k| self.s * u[0][k] + self.c * u[1][k]);
+        [v0, std::array::from_fn(|k| self.ca * v1[k] - self.sa * u[2][k]), std::array::from_fn(|k| self.sa * v1[k] + self.ca * u[2][k])]
+    }
 }
 
 /// Each link frame in its parent's frame: what every RNEA pass at one configuration
@@ -505,16 +512,6 @@ fn cross_lanes<const N: usize>(a: &Lanes<N>, b: &Lanes<N>) -> Lanes<N> {
 #[inline(always)]
 fn mat_shared<const N: usize>(m: &[Lanes<N>; 3], v: &Vector3<f64>) -> Lanes<N> {
     lanes(|r, k| m[r][0][k] * v.x + m[r][1][k] * v.y + m[r][2][k] * v.z)
-}
-
-impl Link {
-    /// `R u`, lane by lane: a vector of this link's frame in the parent frame.
-    #[inline(always)]
-    fn lanes_to_parent<const N: usize>(&self, u: &Lanes<N>) -> Lanes<N> {
-        let v0: [f64; N] = std::array::from_fn(|k| self.c * u[0][k] - self.s * u[1][k]);
-        let v1: [f64; N] = std::array::from_fn(|k| self.s * u[0][k] + self.c * u[1][k]);
-        [v0, std::array::from_fn(|k| self.ca * v1[k] - self.sa * u[2][k]), std::array::from_fn(|k| self.sa * v1[k] + self.ca * u[2][k])]
-    }
 }
 
 /// The mass-dependent rest of an RNEA evaluation for `N` mass models at once (they share

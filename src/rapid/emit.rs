@@ -461,8 +461,6 @@ impl<'a> Emitter<'a> {
         let opts = self.opts;
         let indent = indent_of(opts);
         self.assign_keys();
-        // About the names an instance takes: PROCs, targets, two per threshold (value and
-        // tolerance) and the retry and band constants.
         let expected: usize = prog.arms.iter().flat_map(|a| &a.steps).map(|s| match s {
             Step::Skill(i) => names_of(i),
             Step::Sync(_) => 0,
@@ -619,13 +617,13 @@ impl<'a> Emitter<'a> {
             .map(|(its, ps)| {
                 let mut local = LocalNamer::new(base);
                 let (names, states, n) = its.iter().fold((0usize, 0usize, 0usize), |(a, s, n), (_, i, _)| (a + names_of(i), s + i.states.len(), n + 1));
-                local.reserve_names(names);
+                local.reserve_names(names.min(1 << 24));
                 let mut e = Emitter::new(this.prog, opts, Names::Local(local), Arc::clone(&this.keys), this.uses_force_pers);
                 e.arm_texts.clone_from(&this.arm_texts);
-                e.decls = Writer::with_capacity(&opts.module, indent, names.saturating_mul(110));
+                e.decls = Writer::with_capacity(&opts.module, indent, names.saturating_mul(110).min(1 << 30));
                 e.decls.set_level(1);
-                let mut procs = Writer::with_capacity(&opts.module, indent, states.saturating_mul(800).saturating_add(n.saturating_mul(1200)));
-                procs.reserve_regions(states.saturating_add(n.saturating_mul(3)));
+                let mut procs = Writer::with_capacity(&opts.module, indent, states.saturating_mul(800).saturating_add(n.saturating_mul(1200)).min(1 << 30));
+                procs.reserve_regions(states.saturating_add(n.saturating_mul(3)).min(1 << 24));
                 procs.set_level(1);
                 for (&(ai, inst, coordinated), pre) in its.iter().zip(ps) {
                     let (Some(arm), Some(names)) = (this.prog.arms.get(ai), arm_names.get(ai)) else { continue };
@@ -944,7 +942,6 @@ impl<'a> Emitter<'a> {
         self.keys = Arc::new(keys);
     }
 
-    /// Skill PROC and net PROC names of an instance.
     /// The skill PROC name of an instance, its net PROC named too (in that order, as
     /// [`Emitter::inst_names`] names them) but not copied out.
     fn inst_proc_name(&mut self, arm: &ArmProgram, inst: &SkillInstance) -> String {
@@ -955,6 +952,7 @@ impl<'a> Emitter<'a> {
         r
     }
 
+    /// Skill PROC and net PROC names of an instance.
     fn inst_names(&mut self, arm: &ArmProgram, inst: &SkillInstance) -> (String, String) {
         let k = self.inst_key(arm, inst);
         let parts = [k[0].as_str(), k[1].as_str(), k[2].as_str()];

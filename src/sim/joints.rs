@@ -153,7 +153,8 @@ impl Kinematics {
     fn at(chain: &Chain, q: &JointVector) -> Kinematics {
         let angles: [f64; DOF] = std::array::from_fn(|i| chain.joint_angle(q, i));
         let sin_cos = angles.map(f64::sin_cos);
-        let frames = chain.joint_frames(q);
+        let mut frames = [ArmPose::identity(); DOF];
+        chain.frames_from_sin_cos(&sin_cos, &mut frames);
         let pose = chain.tcp_pose(&frames);
         let jacobian = jacobian_at(&frames, &pose.translation.vector, DOF);
         Kinematics { frames, pose, jacobian, angles, sin_cos, carried: 0 }
@@ -466,7 +467,18 @@ impl JointArm {
         } else {
             (q0, true, None)
         };
-        let solved = solve_from(&self.chain, &self.config.model, &target, &seed, &mut self.kin, known, IK_ITERATIONS_PER_CYCLE);
+        let mut solved = solve_from(&self.chain, &self.config.model, &target, &seed, &mut self.kin, known, IK_ITERATIONS_PER_CYCLE);
+        // The predicted correction can mislead the solver (after a cycle that pinned joints
+        // at their limits, say); a cycle that fails from the prediction gets the seed it
+        // would have had without one, so the predictor never turns a solvable cycle into
+        // a failure.
+        if let (Err(_), Some(linear)) = (&solved, linear) {
+            let mut plain = linear;
+            clamp_to_limits(&mut plain, &self.config.model);
+            if plain != seed {
+                solved = solve_from(&self.chain, &self.config.model, &target, &plain, &mut self.kin, false, IK_ITERATIONS_PER_CYCLE);
+            }
+        }
         self.kin_valid = solved.is_ok();
         match (&solved, linear) {
             (Ok(q), Some(linear)) if q.iter().all(|v| v.is_finite()) => {
@@ -602,6 +614,31 @@ mod tests {
             arm.track(&end, dt).expect("reachable");
         }
         assert!(arm.state().dq.amax() < 1e-3, "{:?}", arm.state().dq);
+    }
+
+    /// A misleading prediction (here a correction far beyond the joint limits) does not
+    /// make a solvable cycle fail: the cycle is solved again from the plain linear seed.
+    #[test]
+    fn a_misleading_prediction_falls_back_to_the_plain_seed() {
+        let base = [-200.0, -200.0, 0.0, 0.0, 0.0, 0.0];
+        let start = down(400.0, -100.0, 150.0);
+        let mut plain = JointArm::new(config(base), &start, 1).expect("reachable");
+        let mut misled = JointArm::new(config(base), &start, 1).expect("reachable");
+        let dt = 0.004;
+        for k in 1..=5 {
+            let tcp = down(400.0, -100.0, 150.0 - 0.4 * k as f64);
+            plain.track(&tcp, dt).expect("reachable");
+            misled.track(&tcp, dt).expect("reachable");
+        }
+        let next = down(400.0, -100.0, 150.0 - 0.4 * 6.0);
+        plain.correction = JointVector::zeros();
+        plain.last_travel = 0.0;
+        misled.correction = JointVector::repeat(3.0);
+        misled.last_travel = 1e-9;
+        plain.track(&next, dt).expect("reachable without a prediction");
+        misled.track(&next, dt).expect("a bad prediction must not make the cycle fail");
+        assert!((misled.tcp().translation.vector - next.translation.vector).norm() < 1e-3);
+        assert!((misled.state().q - plain.state().q).norm() < 1e-6, "{:?} vs {:?}", misled.state().q, plain.state().q);
     }
 
     /// The angle-sum carry of sines and cosines agrees with fresh ones to rounding, over
