@@ -8,7 +8,7 @@ mod fixtures;
 #[path = "rapid_common/plans.rs"]
 mod plans;
 
-use skillc::rapid::emit::{emit_scheduled, Schedule};
+use skillc::rapid::emit::{emit_scheduled, parallel_fallbacks, Schedule};
 use skillc::rapid::model::{Coordination, RapidProgram, Step, SyncPoint};
 use skillc::rapid::{Emitted, Options, Target};
 
@@ -49,19 +49,28 @@ fn pool(threads: usize) -> rayon::ThreadPool {
 }
 
 /// The sequential module, then the parallel one on one thread, on three and on the default
-/// pool: all equal.
-fn assert_same(name: &str, prog: &RapidProgram, opts: &Options) -> Emitted {
+/// pool: all equal. Also gives how many of the parallel emissions fell back to one thread.
+fn assert_same(name: &str, prog: &RapidProgram, opts: &Options) -> (Emitted, usize) {
     let seq = emit_scheduled(prog, opts, Schedule::Sequential).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+    let mut fallbacks = 0;
     for threads in [1, 3] {
-        let par = pool(threads).install(|| emit_scheduled(prog, opts, Schedule::Parallel)).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        let (par, fell) = pool(threads).install(|| {
+            let before = parallel_fallbacks();
+            let par = emit_scheduled(prog, opts, Schedule::Parallel);
+            (par, parallel_fallbacks() - before)
+        });
+        let par = par.unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        fallbacks += fell;
         assert_eq!(par.main.text, seq.main.text, "{name}: main module, {threads} threads");
         assert_eq!(par.background, seq.background, "{name}: background module, {threads} threads");
         assert_eq!(par.map, seq.map, "{name}: source map, {threads} threads");
     }
+    let before = parallel_fallbacks();
     let auto = emit_scheduled(prog, opts, Schedule::Parallel).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+    fallbacks += parallel_fallbacks() - before;
     assert_eq!(auto, seq, "{name}: default pool");
     assert_eq!(emit_scheduled(prog, opts, Schedule::Auto).ok().as_ref(), Some(&seq), "{name}: automatic schedule");
-    seq
+    (seq, fallbacks)
 }
 
 /// Every name the module declares, lowercased (RAPID ignores case).
@@ -79,7 +88,7 @@ fn example_plan_is_the_same_in_parallel() {
         for plan in ["examples/plc_io_module/plan.xml", "tests/fixtures/rapid/hostile_names.xml", "tests/fixtures/rapid/coordinated.xml"] {
             let prog = plans::program(plan);
             let opts = Options { target, force: plans::weights(), ..Options::default() };
-            let out = assert_same(plan, &prog, &opts);
+            let (out, _) = assert_same(plan, &prog, &opts);
             assert!(out.main.text.lines().count() > 100, "{plan}");
         }
     }
@@ -90,7 +99,9 @@ fn large_program_is_the_same_in_parallel() {
     for (target, indent, coordinated) in [(Target::Robotware, 2, true), (Target::ForceControl, 4, false)] {
         let prog = large(600, coordinated);
         let opts = Options { target, indent, force: fixtures::estimated(&prog), ..Options::default() };
-        let out = assert_same("large", &prog, &opts);
+        let (out, fallbacks) = assert_same("large", &prog, &opts);
+        // The parallel path really ran: no emission fell back to one thread.
+        assert_eq!(fallbacks, 0, "large: parallel emissions that fell back");
         assert_unique("large", &out.main.text);
         // Regions of the last skill's states point at its lines.
         let last = out.map.entries.iter().filter(|e| *e.module == *opts.module).last().expect("regions");
@@ -112,6 +123,8 @@ fn colliding_names_are_the_sequential_ones() {
         }
     }
     let opts = Options { force: fixtures::estimated(&prog), ..Options::default() };
-    let out = assert_same("colliding", &prog, &opts);
+    let (out, fallbacks) = assert_same("colliding", &prog, &opts);
+    // These names cannot be proven in parallel: every parallel emission fell back.
+    assert_eq!(fallbacks, 3, "colliding: parallel emissions that fell back");
     assert_unique("colliding", &out.main.text);
 }

@@ -204,6 +204,20 @@ pub enum Schedule {
 /// costs more than it saves (the example has 33).
 const PARALLEL_MIN: usize = 64;
 
+thread_local! {
+    /// Emissions on this thread whose parallel pass fell back to one thread.
+    static FALLBACKS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// How many emissions on the calling thread wrote their skill PROCs in parallel and then
+/// fell back to one thread, because the parallel names could not be proven to be the
+/// sequential ones. The module is the same either way; the count tells a test or benchmark
+/// whether a large module really took the parallel path (a name shared between instances
+/// would silently send every one down the fallback).
+pub fn parallel_fallbacks() -> usize {
+    FALLBACKS.with(std::cell::Cell::get)
+}
+
 /// Emits the motion module (and the background module where forces are needed).
 pub fn emit(prog: &RapidProgram, opts: &Options) -> Result<Emitted, Vec<RapidError>> {
     emit_scheduled(prog, opts, Schedule::Auto)
@@ -650,6 +664,7 @@ impl<'a> Emitter<'a> {
         self.speeds.clear();
         self.frame_names.clear();
         self.speed_names.clear();
+        FALLBACKS.with(|f| f.set(f.get() + 1));
         None
     }
 
