@@ -247,9 +247,13 @@ impl Cell {
         if self.arms.is_empty() {
             errors.push(CellError::NoArms { location: Span::new(0, 0) });
         }
+        // serde_json keeps no positions; diagnostics point at the arm's name in the text,
+        // found in one pass over the text's strings (a search per arm would cost arms
+        // times text).
+        let strings = quoted_strings(src);
+        let mut seen = std::collections::HashSet::new();
         for (i, arm) in self.arms.iter().enumerate() {
-            // serde_json keeps no positions; point at the arm's name in the text instead.
-            let at = find_quoted(src, &arm.mec_unit, i);
+            let at = find_quoted(&strings, &arm.mec_unit, i);
             let bad = |field: &str, problem: String, help: &str| CellError::BadValue {
                 arm: arm.mec_unit.clone(),
                 field: field.into(),
@@ -257,7 +261,7 @@ impl Cell {
                 help: help.into(),
                 location: at,
             };
-            if self.arms[..i].iter().any(|a| a.mec_unit == arm.mec_unit) {
+            if !seen.insert(arm.mec_unit.as_str()) {
                 errors.push(CellError::DuplicateArm { name: arm.mec_unit.clone(), location: at });
             }
             if arm.dof == 0 || arm.dof > 12 {
@@ -321,11 +325,29 @@ fn offset_of(src: &str, line: usize, column: usize) -> usize {
 }
 
 /// The span of the `nth`-arm occurrence of `"name"` in the text (best effort).
-fn find_quoted(src: &str, name: &str, nth: usize) -> Span {
-    let quoted = format!("\"{name}\"");
-    let hits: Vec<usize> = src.match_indices(&quoted).map(|(i, _)| i).collect();
-    hits.get(nth.min(hits.len().saturating_sub(1)))
-        .map_or(Span::new(0, 0), |&i| Span::new(i, i + quoted.len()))
+/// Every JSON string of `src` by its raw content (between the quotes, escapes as written),
+/// with the offsets of its opening quotes in text order.
+fn quoted_strings(src: &str) -> std::collections::HashMap<&str, Vec<usize>> {
+    let mut strings: std::collections::HashMap<&str, Vec<usize>> = std::collections::HashMap::new();
+    let bytes = src.as_bytes();
+    let mut i = 0;
+    while let Some(open) = memchr::memchr(b'"', bytes.get(i..).unwrap_or(&[])).map(|o| i + o) {
+        let mut j = open + 1;
+        while j < bytes.len() && bytes[j] != b'"' {
+            j += if bytes[j] == b'\\' { 2 } else { 1 };
+        }
+        if let Some(content) = src.get(open + 1..j.min(bytes.len())) {
+            strings.entry(content).or_default().push(open);
+        }
+        i = j + 1;
+    }
+    strings
+}
+
+/// The span of the `nth` occurrence of the string `name` (the last one when there are fewer).
+fn find_quoted(strings: &std::collections::HashMap<&str, Vec<usize>>, name: &str, nth: usize) -> Span {
+    let hits = strings.get(name).map_or(&[][..], Vec::as_slice);
+    hits.get(nth.min(hits.len().saturating_sub(1))).map_or(Span::new(0, 0), |&i| Span::new(i, i + name.len() + 2))
 }
 
 #[cfg(test)]

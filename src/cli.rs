@@ -212,6 +212,9 @@ pub fn report(lib: &Library, diags: &[Diag], format: Format) -> (usize, usize) {
     let mut warnings = 0;
     let mut flat = Vec::new();
     let mut rendered = 0;
+    // One line index per source: flattening each diagnostic from the text's start would be
+    // quadratic in a file with many of them.
+    let mut indexes: std::collections::HashMap<SourceId, diagnostic::LineIndex> = std::collections::HashMap::new();
     for d in diags {
         let Some(src) = lib.source(d.source) else { continue };
         if diagnostic::is_error(&d.error) {
@@ -225,7 +228,10 @@ pub fn report(lib: &Library, diags: &[Diag], format: Format) -> (usize, usize) {
                 err!("{}", diagnostic::render(&d.error, &src.path, &src.text));
             }
             Format::Human => {}
-            Format::Json => flat.push(diagnostic::flatten(&d.error, &src.path, &src.text)),
+            Format::Json => {
+                let index = indexes.entry(d.source).or_insert_with(|| diagnostic::LineIndex::new(&src.text));
+                flat.push(diagnostic::flatten_indexed(&d.error, &src.path, &src.text, index));
+            }
         }
     }
     match format {
@@ -293,7 +299,8 @@ pub fn report_file(diags: &[&dyn Diagnostic], file: &str, text: &str, format: Fo
             }
         }
         Format::Json => {
-            let flat: Vec<_> = diags.iter().map(|d| diagnostic::flatten(*d, file, text)).collect();
+            let index = diagnostic::LineIndex::new(text);
+            let flat: Vec<_> = diags.iter().map(|d| diagnostic::flatten_indexed(*d, file, text, &index)).collect();
             match serde_json::to_string_pretty(&flat) {
                 Ok(s) => outln!("{s}"),
                 Err(e) => errln!("error: cannot serialize diagnostics: {e}"),

@@ -62,6 +62,12 @@ pub fn is_error(d: &dyn Diagnostic) -> bool {
 
 /// Flattens a diagnostic about `file` with text `src`.
 pub fn flatten(d: &dyn Diagnostic, file: &str, src: &str) -> Flat {
+    flatten_indexed(d, file, src, &LineIndex::new(src))
+}
+
+/// [`flatten`] with a line index of `src` built once for many diagnostics.
+pub fn flatten_indexed(d: &dyn Diagnostic, file: &str, src: &str, index: &LineIndex) -> Flat {
+    let line_col = |src: &str, offset: usize| index.line_col(src, offset);
     let labels: Vec<_> = d.labels().map(|l| l.collect()).unwrap_or_default();
     let primary = labels.iter().find(|l: &&miette::LabeledSpan| l.primary()).or(labels.first());
     let (offset, length) = primary.map_or((0, 0), |l| (l.offset(), l.len()));
@@ -97,6 +103,7 @@ pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
     struct WithSource<'a> {
         inner: &'a dyn Diagnostic,
         src: NamedSource<String>,
+        window: &'a Windowed,
     }
     impl std::fmt::Debug for WithSource<'_> {
         fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -120,7 +127,17 @@ pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
             self.inner.help()
         }
         fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
-            self.inner.labels()
+            let labels = self.inner.labels()?;
+            Some(Box::new(labels.map(|l| {
+                let start = self.window.map(l.offset());
+                let end = self.window.map(l.offset() + l.len()).max(start);
+                let label = l.label().map(str::to_string);
+                if l.primary() {
+                    miette::LabeledSpan::new_primary_with_span(label, (start, end - start))
+                } else {
+                    miette::LabeledSpan::new_with_span(label, (start, end - start))
+                }
+            })))
         }
         fn source_code(&self) -> Option<&dyn miette::SourceCode> {
             Some(&self.src)
@@ -129,7 +146,12 @@ pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
             self.inner.related()
         }
     }
-    let w = WithSource { inner: d, src: NamedSource::new(file, src.to_string()) };
+    // miette turns a label's column into a `format!` width, which Rust caps at 65,535, and
+    // a snippet line of megabytes helps nobody: long lines are cut around the labels first.
+    let labels: Vec<miette::LabeledSpan> = d.labels().map(|l| l.collect()).unwrap_or_default();
+    let points: Vec<usize> = labels.iter().flat_map(|l| [l.offset(), l.offset() + l.len()]).collect();
+    let window = Windowed::new(src, &points);
+    let w = WithSource { inner: d, src: NamedSource::new(file, window.text.clone()), window: &window };
     let mut out = String::new();
     let handler = GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
         .with_width(80)
@@ -139,6 +161,209 @@ pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
     out
 }
 
+/// Lines longer than this (in bytes) are cut around the labels on them before rendering.
+pub const MAX_SNIPPET_LINE: usize = 240;
+/// Bytes kept before and after each label point on a cut line.
+const KEEP_BEFORE: usize = 40;
+const KEEP_AFTER: usize = 80;
+/// The mark written where a line was cut.
+const CUT: &str = "…";
+
+/// The source as it is rendered: every line longer than [`MAX_SNIPPET_LINE`] cut to windows
+/// around the label points on it (or its start), with [`CUT`] where text was left out; line
+/// numbers are unchanged. `map` moves an offset of the source to the rendered text.
+struct Windowed {
+    text: String,
+    /// Kept pieces of the source: (source start, source end, start in `text`), in order.
+    pieces: Vec<(usize, usize, usize)>,
+}
+
+impl Windowed {
+    fn new(src: &str, points: &[usize]) -> Windowed {
+        let mut points: Vec<usize> = points.iter().map(|&p| p.min(src.len())).collect();
+        points.sort_unstable();
+        let mut w = Windowed { text: String::with_capacity(src.len().min(1 << 20)), pieces: Vec::new() };
+        let mut line_start = 0;
+        let mut next_point = 0;
+        while line_start <= src.len() {
+            let rest = src.get(line_start..).unwrap_or("");
+            let line_end = rest.find('\n').map_or(src.len(), |i| line_start + i);
+            let mut on_line = Vec::new();
+            while next_point < points.len() && points[next_point] <= line_end {
+                if points[next_point] >= line_start {
+                    on_line.push(points[next_point]);
+                }
+                next_point += 1;
+            }
+            if line_end - line_start <= MAX_SNIPPET_LINE {
+                w.keep(src, line_start, line_end);
+            } else {
+                if on_line.is_empty() {
+                    on_line.push(line_start);
+                }
+                w.cut_line(src, line_start, line_end, &on_line);
+            }
+            if line_end >= src.len() {
+                break;
+            }
+            w.keep(src, line_end, line_end + 1);
+            line_start = line_end + 1;
+        }
+        w
+    }
+
+    /// Keeps `src[from..to]` as it is.
+    fn keep(&mut self, src: &str, from: usize, to: usize) {
+        if let Some(piece) = src.get(from..to) {
+            self.pieces.push((from, to, self.text.len()));
+            self.text.push_str(piece);
+        }
+    }
+
+    /// Keeps windows of one long line around `points` (sorted, on the line).
+    fn cut_line(&mut self, src: &str, start: usize, end: usize, points: &[usize]) {
+        let floor = |mut i: usize| {
+            while i > start && !src.is_char_boundary(i) {
+                i -= 1;
+            }
+            i
+        };
+        let ceil = |mut i: usize| {
+            while i < end && !src.is_char_boundary(i) {
+                i += 1;
+            }
+            i
+        };
+        let mut windows: Vec<(usize, usize)> = Vec::new();
+        // At most eight windows a line: a diagnostic has a handful of labels.
+        for &p in points.iter().take(8) {
+            let from = floor(p.saturating_sub(KEEP_BEFORE).max(start));
+            let to = ceil((p + KEEP_AFTER).min(end));
+            match windows.last_mut() {
+                Some(last) if from <= last.1 => last.1 = last.1.max(to),
+                _ => windows.push((from, to)),
+            }
+        }
+        let mut at = start;
+        for (from, to) in windows {
+            if from > at {
+                self.text.push_str(CUT);
+            }
+            self.keep(src, from, to);
+            at = to;
+        }
+        if at < end {
+            self.text.push_str(CUT);
+        }
+    }
+
+    /// The offset in the rendered text of a source offset; offsets in a cut part move to
+    /// the nearest kept text before them.
+    fn map(&self, offset: usize) -> usize {
+        let i = self.pieces.partition_point(|p| p.0 <= offset);
+        match i.checked_sub(1).and_then(|i| self.pieces.get(i)) {
+            Some(&(from, to, at)) => at + offset.min(to) - from,
+            None => 0,
+        }
+    }
+}
+
+/// Bytes between two counting marks of a [`LineIndex`].
+const MARK_EVERY: usize = 4096;
+
+/// Line starts of one text and running character counts, for many offset-to-position
+/// look-ups: one scan, then a binary search and a scan of at most [`MARK_EVERY`] bytes per
+/// look-up, however long the line. Flattening thousands of diagnostics on a text (even on
+/// one line of megabytes) stays linear in the text.
+#[derive(Debug, Clone)]
+pub struct LineIndex {
+    starts: Vec<usize>,
+    /// (byte offset on a character boundary, characters before it, UTF-16 units before it).
+    marks: Vec<(usize, usize, usize)>,
+}
+
+impl LineIndex {
+    /// Indexes `src`.
+    pub fn new(src: &str) -> LineIndex {
+        let mut starts = vec![0];
+        starts.extend(memchr::memchr_iter(b'\n', src.as_bytes()).map(|i| i + 1));
+        let mut marks = vec![(0, 0, 0)];
+        let (mut chars, mut units, mut last) = (0, 0, 0);
+        let mut at = MARK_EVERY;
+        while at < src.len() {
+            while !src.is_char_boundary(at) {
+                at += 1;
+            }
+            let piece = src.get(last..at).unwrap_or("");
+            chars += piece.chars().count();
+            units += piece.chars().map(char::len_utf16).sum::<usize>();
+            marks.push((at, chars, units));
+            last = at;
+            at += MARK_EVERY;
+        }
+        LineIndex { starts, marks }
+    }
+
+    fn floor(src: &str, offset: usize) -> usize {
+        let mut off = offset.min(src.len());
+        while !src.is_char_boundary(off) {
+            off -= 1;
+        }
+        off
+    }
+
+    /// (characters, UTF-16 units) before byte `off` (a character boundary) of `src`.
+    fn counts(&self, src: &str, off: usize) -> (usize, usize) {
+        let i = self.marks.partition_point(|m| m.0 <= off).saturating_sub(1);
+        let (at, chars, units) = self.marks.get(i).copied().unwrap_or((0, 0, 0));
+        let piece = src.get(at..off).unwrap_or("");
+        (chars + piece.chars().count(), units + piece.chars().map(char::len_utf16).sum::<usize>())
+    }
+
+    /// 0-based line and the byte offset its line starts at.
+    fn line_of(&self, off: usize) -> (usize, usize) {
+        let line = self.starts.partition_point(|&s| s <= off).saturating_sub(1);
+        (line, self.starts.get(line).copied().unwrap_or(0))
+    }
+
+    /// The same as [`line_col`]: 1-based line and character column of a byte offset of
+    /// `src` (the text indexed), clamped to the text.
+    pub fn line_col(&self, src: &str, offset: usize) -> (usize, usize) {
+        let off = Self::floor(src, offset);
+        let (line, start) = self.line_of(off);
+        (line + 1, self.counts(src, off).0 - self.counts(src, start).0 + 1)
+    }
+
+    /// 0-based line and UTF-16 column (the language server's positions) of a byte offset.
+    pub fn line_utf16(&self, src: &str, offset: usize) -> (usize, usize) {
+        let off = Self::floor(src, offset);
+        let (line, start) = self.line_of(off);
+        (line, self.counts(src, off).1 - self.counts(src, start).1)
+    }
+
+    /// The byte offset of 0-based `line` and UTF-16 column `units`; a column past the line's
+    /// end is its end (before the newline), a line past the last the text's end.
+    pub fn offset_utf16(&self, src: &str, line: usize, units: usize) -> usize {
+        let Some(&start) = self.starts.get(line) else { return src.len() };
+        let end = self.starts.get(line + 1).map_or(src.len(), |&s| s.saturating_sub(1)).max(start);
+        let want = self.counts(src, start).1 + units;
+        // The last mark at or before the wanted unit, inside the line.
+        let i = self.marks.partition_point(|m| m.2 <= want).saturating_sub(1);
+        let (mut at, _, mut have) = self.marks.get(i).copied().unwrap_or((0, 0, 0));
+        if at < start {
+            at = start;
+            have = want - units;
+        }
+        for (i, c) in src.get(at..end).unwrap_or("").char_indices() {
+            if have >= want {
+                return at + i;
+            }
+            have += c.len_utf16();
+        }
+        end
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,10 +371,49 @@ mod tests {
     #[test]
     fn line_col_counts_characters() {
         let s = "ab\ncä d";
+        let index = LineIndex::new(s);
+        for off in 0..12 {
+            assert_eq!(index.line_col(s, off), line_col(s, off), "offset {off}");
+        }
         assert_eq!(line_col(s, 0), (1, 1));
         assert_eq!(line_col(s, 3), (2, 1));
         // 'ä' is two bytes; offset 6 is 'd' after "cä ".
         assert_eq!(line_col(s, 7), (2, 4));
         assert_eq!(line_col(s, 100), (2, 5));
+    }
+
+    #[test]
+    fn line_index_agrees_past_its_marks() {
+        // Lines and multi-byte characters straddling several marks.
+        let s = format!("{}\n{}é\n{}🤖x\n", "a".repeat(9000), "ü".repeat(5000), "b".repeat(4095));
+        let index = LineIndex::new(&s);
+        for off in (0..s.len() + 2).step_by(97).chain([4095, 4096, 4097, 9000, 9001, s.len()]) {
+            assert_eq!(index.line_col(&s, off), line_col(&s, off), "offset {off}");
+        }
+        // UTF-16 round trip: the emoji is two units.
+        let at = s.find('🤖').unwrap_or(0);
+        let (line, col) = index.line_utf16(&s, at + 4);
+        assert_eq!((line, col), (2, 4097));
+        assert_eq!(index.offset_utf16(&s, line, col), at + 4);
+        assert_eq!(index.offset_utf16(&s, 0, 1_000_000), 9000);
+        assert_eq!(index.offset_utf16(&s, 99, 0), s.len());
+    }
+
+    #[test]
+    fn labels_past_column_65535_render_cut() {
+        #[derive(Debug, thiserror::Error, miette::Diagnostic)]
+        #[error("bad")]
+        #[diagnostic(code(test::bad))]
+        struct Bad {
+            #[label("here")]
+            at: crate::span::Span,
+        }
+        let src = format!("{}x{}\nnext", " ".repeat(70_000), " ".repeat(70_000));
+        let d = Bad { at: crate::span::Span::new(70_000, 70_001) };
+        let out = render(&d, "f", &src);
+        assert!(out.contains("…") && out.contains("here") && out.contains('x'), "{out}");
+        assert!(out.len() < 2_000, "{} bytes", out.len());
+        // JSON keeps the exact column.
+        assert_eq!(flatten(&d, "f", &src).column, 70_001);
     }
 }

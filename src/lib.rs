@@ -15,6 +15,7 @@ pub mod estimate;
 pub mod explain;
 pub mod fmt;
 pub mod graph;
+pub mod harness;
 pub mod interp;
 pub mod ir;
 pub mod kinematics;

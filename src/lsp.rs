@@ -238,45 +238,30 @@ pub(crate) fn invalid(message: impl Into<String>) -> ResponseError {
 
 // ---------------------------------------------------------------- text positions
 
-/// Line starts of a text, for byte offset <-> LSP position (UTF-16) conversion.
+/// Line starts of a text, for byte offset <-> LSP position (UTF-16) conversion: the
+/// diagnostics' [`crate::diagnostic::LineIndex`], so a look-up costs the same on a line of
+/// megabytes as on a short one.
 #[derive(Debug, Clone)]
 pub(crate) struct LineIndex {
-    starts: Vec<usize>,
+    inner: crate::diagnostic::LineIndex,
 }
 
 impl LineIndex {
     /// Indexes `text`.
     pub fn new(text: &str) -> LineIndex {
-        let mut starts = vec![0];
-        starts.extend(text.bytes().enumerate().filter(|(_, b)| *b == b'\n').map(|(i, _)| i + 1));
-        LineIndex { starts }
+        LineIndex { inner: crate::diagnostic::LineIndex::new(text) }
     }
 
     /// The position of byte `offset` (clamped to the text and to a character boundary).
     pub fn position(&self, text: &str, offset: usize) -> Position {
-        let mut off = offset.min(text.len());
-        while off > 0 && !text.is_char_boundary(off) {
-            off -= 1;
-        }
-        let line = self.starts.partition_point(|&s| s <= off).saturating_sub(1);
-        let start = self.starts.get(line).copied().unwrap_or(0);
-        let ch: usize = text.get(start..off).map_or(0, |t| t.chars().map(char::len_utf16).sum());
-        Position::new(line as u32, ch as u32)
+        let (line, ch) = self.inner.line_utf16(text, offset);
+        Position::new(u32::try_from(line).unwrap_or(u32::MAX), u32::try_from(ch).unwrap_or(u32::MAX))
     }
 
     /// The byte offset of `pos`; a position past a line's end is its end, past the last line
     /// the text's end.
     pub fn offset(&self, text: &str, pos: Position) -> usize {
-        let Some(&start) = self.starts.get(pos.line as usize) else { return text.len() };
-        let end = self.starts.get(pos.line as usize + 1).copied().unwrap_or(text.len());
-        let mut units = 0usize;
-        for (i, c) in text.get(start..end).unwrap_or("").char_indices() {
-            if units >= pos.character as usize || c == '\n' {
-                return start + i;
-            }
-            units += c.len_utf16();
-        }
-        end
+        self.inner.offset_utf16(text, pos.line as usize, pos.character as usize)
     }
 
     /// The range of a byte span.

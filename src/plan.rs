@@ -42,6 +42,8 @@ pub struct Limits {
     pub max_elements: usize,
     /// Maximum bytes of the document.
     pub max_document: usize,
+    /// Maximum attributes of one element.
+    pub max_attributes: usize,
 }
 
 impl Default for Limits {
@@ -52,6 +54,7 @@ impl Default for Limits {
             max_text: 64 * 1024,
             max_elements: 2_000_000,
             max_document: 128 * 1024 * 1024,
+            max_attributes: 64,
         }
     }
 }
@@ -626,13 +629,23 @@ fn start_elem<'s>(src: &'s str, e: &BytesStart, span: Span, tree: &mut Tree<'s>,
     };
     let tag = src.get(span.start..span.end).unwrap_or("");
     let first_attr = tree.attrs.len();
-    for a in Attributes::new(content, name_len) {
+    // quick-xml's own duplicate check compares each attribute with every earlier one
+    // (quadratic in the attributes of a tag); the count is bounded here and duplicates are
+    // found below with a scan over at most `max_attributes` names.
+    for a in Attributes::new(content, name_len).with_checks(false) {
         let a = a.map_err(|err| PlanError::MalformedXml { message: err.to_string(), location: span })?;
         let key_bytes = a.key.into_inner();
         let key = std::str::from_utf8(key_bytes).unwrap_or("");
         let aspan = attr_span(src, key_bytes, &a.value)
             .or_else(|| find_attr(tag, key).map(|(s, l)| Span::new(span.start + s, span.start + s + l)))
             .unwrap_or(span);
+        let earlier = tree.attrs.get(first_attr..).unwrap_or(&[]);
+        if earlier.len() >= limits.max_attributes {
+            return Err(PlanError::TooManyAttributes { path: stack_path(tree, stack, Some((name, nth))), limit: limits.max_attributes, location: aspan });
+        }
+        if earlier.iter().any(|b| b.name == key) {
+            return Err(PlanError::MalformedXml { message: format!("duplicate attribute `{key}`"), location: aspan });
+        }
         if a.value.len() > limits.max_attribute {
             return Err(PlanError::TooLarge { what: format!("attribute `{key}` of {}", stack_path(tree, stack, Some((name, nth)))), limit: limits.max_attribute, location: aspan });
         }

@@ -240,6 +240,19 @@ pub enum PlanError {
         location: Span,
     },
 
+    /// An element with more attributes than the reader's bound.
+    #[error("{path} has more than {limit} attributes")]
+    #[diagnostic(code(skillc::plan::too_many_attributes), help("no plan element defines more than 6 attributes (grammar/assembly-tree.xsd); remove the extra ones"))]
+    TooManyAttributes {
+        /// Path of the element.
+        path: String,
+        /// The bound.
+        limit: usize,
+        /// The first attribute past the bound.
+        #[label("one too many")]
+        location: Span,
+    },
+
     /// An attribute, a text or the document over a size bound.
     #[error("{what} larger than {limit} bytes")]
     #[diagnostic(code(skillc::plan::too_large), help("plans are bounded to keep hostile input harmless; shorten the value or split the plan"))]
@@ -267,6 +280,7 @@ pub const EXPLANATIONS: &[(&str, &str)] = &[
     ("skillc::plan::too_many_elements", "An element occurs more often than the schema allows: an action has at most three targets (thesis 11.2.1), a node at most one transform, a target one tolerance vector."),
     ("skillc::plan::too_many_children", "Assembly trees are binary (thesis 6.3.1): every assembly joins at most two children. Larger groups are written as a hierarchy of binary sub-assemblies."),
     ("skillc::plan::wrong_count", "Numeric lists have fixed lengths: transforms and task frames 16 numbers (row-major 4x4), pose-wrench vectors, tolerances and interruption conditions 12, robtarget rotations 4 (quaternion), translations 3."),
+    ("skillc::plan::too_many_attributes", "An element carries more attributes than the reader accepts (`plan::Limits::max_attributes`, 64 by default). No element of the schema defines more than six, so such a start tag can only be generated garbage; the bound keeps the duplicate-attribute check and the diagnostics of one tag small."),
     ("skillc::plan::bad_number", "A value could not be read as a decimal number. Lists are separated by whitespace."),
     ("skillc::plan::non_finite", "NaN and infinities are rejected: every later stage compares and interpolates these values, and a NaN makes every comparison false."),
     ("skillc::plan::non_rigid_transform", "Transforms and task frames must be rigid: the rotation block orthonormal with determinant +1 (within 1e-3) and the last row 0 0 0 1. A scaled or sheared frame would distort every target expressed in it."),

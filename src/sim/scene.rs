@@ -82,6 +82,8 @@
 //! tilt = [6, 0]
 //! ```
 
+use std::collections::HashMap;
+
 use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
@@ -387,9 +389,9 @@ impl Scene {
         unique(&mut errs, "latch", self.latches.iter().map(|p| &p.name));
         unique(&mut errs, "wall", self.walls.iter().map(|p| &p.name));
         unique(&mut errs, "arm", self.arms.iter().map(|p| &p.name));
-        let parts: Vec<&str> = self.parts.iter().map(|p| p.name.get_ref().as_str()).collect();
-        let fixtures: Vec<&str> = self.fixtures.iter().map(|p| p.name.get_ref().as_str()).collect();
-        let latches: Vec<&str> = self.latches.iter().map(|p| p.name.get_ref().as_str()).collect();
+        let parts = Names::new(self.parts.iter().map(|p| p.name.get_ref().as_str()));
+        let fixtures = Names::new(self.fixtures.iter().map(|p| p.name.get_ref().as_str()));
+        let latches = Names::new(self.latches.iter().map(|p| p.name.get_ref().as_str()));
 
         if let Some(c) = self.sim.cycle {
             if !(c.is_finite() && c > 0.0 && c <= 1.0) {
@@ -526,27 +528,24 @@ impl Scene {
             positive(&mut errs, "stiffness", &owner, w.stiffness, loc);
             nonneg(&mut errs, "damping", &owner, w.damping, loc);
         }
-        // Placement chains: part -> fixture -> part ... must not loop.
-        for (i, p) in self.parts.iter().enumerate() {
-            let mut cur = i;
-            for _ in 0..=self.parts.len() {
-                let next = self.parts.get(cur).and_then(|q| q.on.as_ref()).and_then(|on| {
-                    self.fixtures.iter().find(|f| f.name.get_ref() == on.get_ref())
-                }).and_then(|f| f.on.as_ref()).and_then(|on| {
-                    self.parts.iter().position(|q| q.name.get_ref() == on.get_ref())
-                });
-                match next {
-                    Some(n) if n == i => {
-                        errs.push(SimError::PlacementCycle {
-                            name: p.name.get_ref().clone(),
-                            location: p.on.as_ref().map(span_of).unwrap_or_default(),
-                        });
-                        break;
-                    }
-                    Some(n) => cur = n,
-                    None => break,
-                }
-            }
+        // Placement chains: part -> fixture -> part ... must not loop. Each part has at most
+        // one successor, so one walk per part with colours finds every part on a cycle in
+        // linear time.
+        let next: Vec<Option<usize>> = self
+            .parts
+            .iter()
+            .map(|p| {
+                let on = p.on.as_ref()?;
+                let f = self.fixtures.get(fixtures.index(on.get_ref())?)?;
+                parts.index(f.on.as_ref()?.get_ref())
+            })
+            .collect();
+        for i in on_cycles(&next) {
+            let p = &self.parts[i];
+            errs.push(SimError::PlacementCycle {
+                name: p.name.get_ref().clone(),
+                location: p.on.as_ref().map(span_of).unwrap_or_default(),
+            });
         }
         for f in &self.faults {
             let loc = span_of(f);
@@ -554,21 +553,24 @@ impl Scene {
             let bad = |reason: String| SimError::InvalidFault { spec: spec.clone(), reason, location: loc };
             match f.get_ref() {
                 Fault::TiltedPart { part, tilt } => {
-                    if !parts.contains(&part.as_str()) {
-                        errs.push(bad(format!("no part `{part}`{}", did_you_mean(part, &parts))));
+                    if !parts.contains(part) {
+                        let hint = if errs.len() < MAX_HINTED { did_you_mean(part, &parts.list) } else { String::new() };
+                        errs.push(bad(format!("no part `{part}`{hint}")));
                     }
                     if tilt.iter().any(|t| !(t.is_finite() && t.abs() < 45.0)) {
                         errs.push(bad("tilts must be finite and below 45 degrees".into()));
                     }
                 }
                 Fault::MissingPart { part } => {
-                    if !parts.contains(&part.as_str()) {
-                        errs.push(bad(format!("no part `{part}`{}", did_you_mean(part, &parts))));
+                    if !parts.contains(part) {
+                        let hint = if errs.len() < MAX_HINTED { did_you_mean(part, &parts.list) } else { String::new() };
+                        errs.push(bad(format!("no part `{part}`{hint}")));
                     }
                 }
                 Fault::StiffLatch { latch, factor } => {
-                    if !latches.contains(&latch.as_str()) {
-                        errs.push(bad(format!("no latch `{latch}`{}", did_you_mean(latch, &latches))));
+                    if !latches.contains(latch) {
+                        let hint = if errs.len() < MAX_HINTED { did_you_mean(latch, &latches.list) } else { String::new() };
+                        errs.push(bad(format!("no latch `{latch}`{hint}")));
                     }
                     if !(factor.is_finite() && *factor > 0.0) {
                         errs.push(bad(format!("factor must be positive, got {factor}")));
@@ -602,18 +604,81 @@ pub fn did_you_mean(name: &str, known: &[&str]) -> String {
         .unwrap_or_default()
 }
 
-fn resolve(errs: &mut Vec<SimError>, kind: &'static str, name: &Spanned<String>, known: &[&str]) {
-    if known.contains(&name.get_ref().as_str()) {
+/// Past this many problems, unknown names get no "did you mean": a suggestion compares the
+/// name with every declared one, and doing so for every reference of a hostile scene would
+/// cost references times names.
+const MAX_HINTED: usize = 100;
+
+/// The declared names of one kind: in order (for suggestions) and hashed (for look-ups),
+/// the first declaration of a name winning, as in the simulator.
+struct Names<'a> {
+    list: Vec<&'a str>,
+    index: HashMap<&'a str, usize>,
+}
+
+impl<'a> Names<'a> {
+    fn new(names: impl Iterator<Item = &'a str>) -> Names<'a> {
+        let list: Vec<&str> = names.collect();
+        let mut index = HashMap::with_capacity(list.len());
+        for (i, n) in list.iter().enumerate() {
+            index.entry(*n).or_insert(i);
+        }
+        Names { list, index }
+    }
+
+    fn contains(&self, name: &str) -> bool {
+        self.index.contains_key(name)
+    }
+
+    fn index(&self, name: &str) -> Option<usize> {
+        self.index.get(name).copied()
+    }
+}
+
+/// The nodes that lie on a cycle of a graph in which each node has at most one successor,
+/// in ascending order: each node is walked once (white, on the current walk, done).
+fn on_cycles(next: &[Option<usize>]) -> Vec<usize> {
+    const WHITE: u8 = 0;
+    const WALKING: u8 = 1;
+    const DONE: u8 = 2;
+    let mut colour = vec![WHITE; next.len()];
+    let mut on_cycle = vec![false; next.len()];
+    let mut path = Vec::new();
+    for start in 0..next.len() {
+        let mut cur = Some(start);
+        while let Some(n) = cur.filter(|&n| n < next.len() && colour[n] == WHITE) {
+            colour[n] = WALKING;
+            path.push(n);
+            cur = next[n];
+        }
+        if let Some(hit) = cur.filter(|&n| n < next.len() && colour[n] == WALKING) {
+            // The walk came back to a node of its own: that node and those after it loop.
+            if let Some(at) = path.iter().position(|&n| n == hit) {
+                for &n in &path[at..] {
+                    on_cycle[n] = true;
+                }
+            }
+        }
+        for n in path.drain(..) {
+            colour[n] = DONE;
+        }
+    }
+    (0..next.len()).filter(|&n| on_cycle[n]).collect()
+}
+
+fn resolve(errs: &mut Vec<SimError>, kind: &'static str, name: &Spanned<String>, known: &Names<'_>) {
+    if known.contains(name.get_ref()) {
         return;
     }
-    let help = crate::suggest::hint(name.get_ref(), known, &format!("the scene declares no {kind}"));
+    let fallback = format!("the scene declares no {kind}");
+    let help = if errs.len() < MAX_HINTED { crate::suggest::hint(name.get_ref(), &known.list, &fallback) } else { fallback };
     errs.push(SimError::UnknownName { kind, name: name.get_ref().clone(), help, location: span_of(name) });
 }
 
 fn unique<'a>(errs: &mut Vec<SimError>, kind: &'static str, names: impl Iterator<Item = &'a Spanned<String>>) {
-    let mut seen: Vec<&Spanned<String>> = Vec::new();
+    let mut seen: HashMap<&str, &Spanned<String>> = HashMap::new();
     for n in names {
-        if let Some(first) = seen.iter().find(|s| s.get_ref() == n.get_ref()) {
+        if let Some(first) = seen.get(n.get_ref().as_str()) {
             errs.push(SimError::DuplicateName {
                 kind,
                 name: n.get_ref().clone(),
@@ -621,7 +686,7 @@ fn unique<'a>(errs: &mut Vec<SimError>, kind: &'static str, names: impl Iterator
                 first: span_of(first),
             });
         } else {
-            seen.push(n);
+            seen.insert(n.get_ref(), n);
         }
     }
 }

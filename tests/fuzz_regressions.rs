@@ -1,0 +1,247 @@
+//! Fuzz findings stay fixed: every reproducer under `tests/fixtures/fuzz/TARGET/` is fed to
+//! the function its fuzz target calls (`skillc::harness`), on the stable toolchain, and must
+//! end in a clean diagnostic (a code, a location in the text, a rendering) or be accepted.
+//! Inputs that were slow are timed against a small input of the same shape: the cost per
+//! byte may not grow with the size, so a quadratic path fails here if it comes back, without
+//! a wall-clock bound that a slow machine would trip.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use skillc::harness::{self, Outcome};
+
+/// Runs the harness of fuzz target `target` on `data`.
+fn run(target: &str, data: &[u8]) -> Outcome {
+    match target {
+        "skill_front_end" => harness::skill_front_end(data),
+        "fmt" => harness::fmt_round_trip(data),
+        "plan_link_emit" => harness::plan_link_emit(data),
+        "scene" => harness::scene(data),
+        "cell" => harness::cell(data),
+        "arm_model" => harness::arm_model(data),
+        "trace_csv" => harness::trace_csv(data),
+        "joint_log" => harness::joint_log(data),
+        "lsp" => Outcome { codes: Vec::new(), accepted: harness::lsp_session(data) > 0 },
+        other => panic!("no fuzz target `{other}`; the fixture directory names one of fuzz/fuzz_targets"),
+    }
+}
+
+fn fixture_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/fuzz")
+}
+
+fn fixture(target: &str, name: &str) -> Vec<u8> {
+    let path = fixture_dir().join(target).join(name);
+    std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn every_saved_reproducer_ends_in_a_diagnostic_or_is_accepted() {
+    let mut seen = 0;
+    let mut targets: Vec<_> = std::fs::read_dir(fixture_dir()).expect("tests/fixtures/fuzz").flatten().collect();
+    targets.sort_by_key(|e| e.file_name());
+    for dir in targets {
+        let target = dir.file_name().to_string_lossy().into_owned();
+        let mut files: Vec<_> = std::fs::read_dir(dir.path()).expect("a target directory").flatten().collect();
+        files.sort_by_key(|e| e.file_name());
+        for f in files {
+            let data = std::fs::read(f.path()).expect("a reproducer");
+            let out = run(&target, &data);
+            assert!(out.accepted || !out.codes.is_empty(), "{target}/{}: refused without a diagnostic", f.file_name().to_string_lossy());
+            seen += 1;
+        }
+    }
+    // The two findings the issue names, at least.
+    assert!(seen >= 2, "only {seen} reproducers under tests/fixtures/fuzz");
+}
+
+/// A label past column 65,535 became a `format!` width in miette's renderer (capped at
+/// 65,535) and panicked; the snippet is now cut around the label.
+#[test]
+fn a_label_past_column_65535_renders() {
+    let data = fixture("skill_front_end", "label_past_column_65535.skill");
+    assert_eq!(data.len(), 65_537);
+    let out = harness::skill_front_end(&data);
+    assert!(!out.codes.is_empty() && !out.accepted, "{out:?}");
+    // The column still comes out exact where tools read it.
+    let text = String::from_utf8(data).expect("ASCII");
+    let (line, column) = skillc::diagnostic::line_col(&text, 65_536);
+    assert_eq!((line, column), (1, 65_537));
+}
+
+#[test]
+fn a_plan_tag_spanning_70000_columns_renders() {
+    let data = fixture("plan_link_emit", "attribute_past_column_65535.xml");
+    let out = harness::plan_link_emit(&data);
+    assert!(out.has("skillc::plan::unknown_attribute"), "{out:?}");
+    let text = String::from_utf8_lossy(&data);
+    let e = skillc::plan::read(&text).expect_err("an unknown attribute");
+    let bogus = e.iter().find(|d| d.to_string().contains("bogus")).expect("the unknown attribute diagnosed");
+    let flat = skillc::diagnostic::flatten(bogus, "plan.xml", &text);
+    assert_eq!((flat.line, flat.column), (1, 70_011), "JSON reports the exact column");
+    let rendered = skillc::diagnostic::render(bogus, "plan.xml", &text);
+    assert!(rendered.contains("bogus") && rendered.contains('…'), "the snippet is cut around the label:\n{rendered}");
+    assert!(rendered.lines().all(|l| l.chars().count() < 400), "no line of the rendering is 70,000 columns wide");
+}
+
+/// Seconds per input byte of `f` on `input`: the least of five runs, so a run slowed down by
+/// a concurrent test does not count.
+fn cost_per_byte(f: &dyn Fn(&[u8]), input: &[u8]) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        f(input);
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    best / input.len().max(1) as f64
+}
+
+/// The cost per byte on `large` at most 3 times that on `small` (both of one shape, `large`
+/// 8 times the size): linear is about 1, quadratic 8.
+fn assert_linear(what: &str, f: &dyn Fn(&[u8]), small: &[u8], large: &[u8]) {
+    let _warm = f(small);
+    let ratio = cost_per_byte(f, large) / cost_per_byte(f, small);
+    assert!(
+        ratio < 3.0,
+        "{what}: the cost per byte grows {ratio:.2}x from {} to {} bytes (linear is about 1, quadratic {:.0})",
+        small.len(),
+        large.len(),
+        large.len() as f64 / small.len() as f64
+    );
+}
+
+fn plan_with_attributes(n: usize) -> Vec<u8> {
+    let mut s = String::from("<Assembly name=\"root\"><Part name=\"p\"><Action activity=\"PickUp\"");
+    for i in 0..n {
+        s.push_str(&format!(" a{i}=\"{i}\""));
+    }
+    s.push_str("/></Part></Assembly>");
+    s.into_bytes()
+}
+
+/// Actions each at the attribute bound (unknown attributes, so every one is diagnosed).
+fn plan_with_wide_actions(actions: usize) -> Vec<u8> {
+    let mut s = String::from("<Assembly name=\"root\"><Part name=\"p\">");
+    for a in 0..actions {
+        s.push_str(&format!("<Action name=\"x{a}\""));
+        for i in 0..63 {
+            s.push_str(&format!(" b{i}=\"{i}\""));
+        }
+        s.push_str("/>");
+    }
+    s.push_str("</Part></Assembly>");
+    s.into_bytes()
+}
+
+/// One line of `n` misspelt parameter declarations: many diagnostics, all on one long line.
+fn skill_with_long_line(n: usize) -> Vec<u8> {
+    let mut s = String::from("skill Long { category assembly; params {");
+    for i in 0..n {
+        s.push_str(&format!(" q{i}: lenght = {i};"));
+    }
+    s.push_str(" } }\n");
+    s.into_bytes()
+}
+
+fn scene_with_parts(n: usize) -> Vec<u8> {
+    let mut s = String::new();
+    for i in 0..n {
+        // Every part placed on a fixture that is missing, and named twice.
+        s.push_str(&format!("[[part]]\nname = \"p{}\"\nsize = [1, 1, 1]\non = \"f{i}\"\n", i / 2));
+    }
+    s.into_bytes()
+}
+
+/// A placement chain through every part: part i on fixture i, fixture i on part i + 1, and
+/// the last fixture on the first part (one cycle through all of them).
+fn scene_with_chain(n: usize) -> Vec<u8> {
+    let mut s = String::new();
+    for i in 0..n {
+        s.push_str(&format!("[[part]]\nname = \"p{i}\"\nsize = [1, 1, 1]\non = \"f{i}\"\n"));
+        s.push_str(&format!("[[fixture]]\nname = \"f{i}\"\nposition = [0, 0, 0]\nradius = 1\non = \"p{}\"\n", (i + 1) % n));
+    }
+    s.into_bytes()
+}
+
+fn cell_with_arms(n: usize) -> Vec<u8> {
+    let arms: Vec<String> = (0..n)
+        .map(|i| {
+            format!(
+                "{{\"mecUnit\": \"R{}\", \"number\": {i}, \"label\": \"a\", \"dof\": 7, \"tools\": [], \"sensors\": [], \"home\": [0,0,0,0,0,0], \"transferSpeed\": 100}}",
+                i / 2
+            )
+        })
+        .collect();
+    format!("{{\"name\": \"c\", \"forceSource\": \"none\", \"arms\": [{}]}}", arms.join(",")).into_bytes()
+}
+
+#[test]
+fn readers_cost_the_same_per_byte_at_any_size() {
+    let plan = |d: &[u8]| {
+        harness::plan_link_emit(d);
+    };
+    let out = harness::plan_link_emit(&plan_with_attributes(20_000));
+    assert!(out.has("skillc::plan::too_many_attributes"), "{out:?}");
+    assert_linear("a tag of many attributes", &plan, &plan_with_attributes(5_000), &plan_with_attributes(40_000));
+    let out = harness::plan_link_emit(&plan_with_wide_actions(10));
+    assert!(out.has("skillc::plan::unknown_attribute") && !out.has("skillc::plan::too_many_attributes"), "{out:?}");
+    assert_linear("actions at the attribute bound", &plan, &plan_with_wide_actions(250), &plan_with_wide_actions(2_000));
+
+    let skill = |d: &[u8]| {
+        harness::skill_front_end(d);
+    };
+    assert!(!harness::skill_front_end(&skill_with_long_line(10)).codes.is_empty());
+    assert_linear("a long line of diagnostics", &skill, &skill_with_long_line(500), &skill_with_long_line(4_000));
+
+    let scene = |d: &[u8]| {
+        harness::scene(d);
+    };
+    let out = harness::scene(&scene_with_parts(10));
+    assert!(out.has("skillc::sim::duplicate_name") && out.has("skillc::sim::unknown_name"), "{out:?}");
+    assert_linear("a scene of many parts", &scene, &scene_with_parts(1_000), &scene_with_parts(8_000));
+    let out = harness::scene(&scene_with_chain(5));
+    assert_eq!(out.codes.iter().filter(|c| *c == "skillc::sim::placement_cycle").count(), 5, "{out:?}");
+    assert_linear("a placement chain through every part", &scene, &scene_with_chain(500), &scene_with_chain(4_000));
+
+    let cell = |d: &[u8]| {
+        harness::cell(d);
+    };
+    let out = harness::cell(&cell_with_arms(4));
+    assert!(out.has("skillc::cell::duplicate_arm"), "{out:?}");
+    assert_linear("a cell of many arms", &cell, &cell_with_arms(1_000), &cell_with_arms(8_000));
+}
+
+/// Positions on one huge line: the language server converts a position to an offset and
+/// back on every request, which once walked the line from its start.
+#[test]
+fn positions_on_a_huge_line_cost_the_same_as_on_a_short_one() {
+    use skillc::diagnostic::LineIndex;
+    fn lookups(text: &str) -> impl Fn(&[u8]) + '_ {
+        let index = LineIndex::new(text);
+        let len = text.len();
+        move |_: &[u8]| {
+            for k in 0..2_000 {
+                // Character starts in the line's second half ("é" is two bytes).
+                let off = len - 1 - 2 * ((k * 7919) % (len / 4));
+                let (line, units) = index.line_utf16(text, off);
+                assert_eq!(index.offset_utf16(text, line, units), off);
+            }
+        }
+    }
+    let short = format!("{}\n", "é".repeat(32 * 1024));
+    let long = format!("{}\n", "é".repeat(8 * 1024 * 1024));
+    // Both measured per look-up (the same count), not per byte of text.
+    let f_short = lookups(&short);
+    let f_long = lookups(&long);
+    let one = [0u8];
+    let ratio = cost_per_byte(&f_long, &one) / cost_per_byte(&f_short, &one);
+    assert!(ratio < 3.0, "a look-up on a 16 MB line costs {ratio:.1}x one on a 64 kB line");
+
+    // And a server session on such a line answers every request.
+    let mut data = vec![0u8, 0, 0];
+    data.extend(format!("skill S {{ category assembly; }} // {}", "x".repeat(200_000)).bytes());
+    for op in [2u8, 3, 4, 5] {
+        data.extend([0, op, 0, 200]);
+    }
+    assert!(harness::lsp_session(&data) >= 5);
+}
