@@ -49,7 +49,37 @@ pub struct Options {
 
 /// Largest message body accepted (bytes); a larger `Content-Length` is answered with an
 /// error and its body skipped.
-const MAX_MESSAGE: usize = 64 << 20;
+pub const MAX_MESSAGE: usize = 64 << 20;
+
+/// Longest header line kept (bytes): real headers are `Content-Length` and `Content-Type`,
+/// a few dozen bytes. The rest of a longer line is skipped unread into memory, and the
+/// message answered with an error.
+pub const MAX_HEADER_LINE: usize = 1024;
+
+/// Reads one header line into `line` (at most [`MAX_HEADER_LINE`] bytes kept, the rest up
+/// plus the line end, the rest up to the newline skipped). Returns false at the end of
+/// input.
+fn read_header_line<R: BufRead>(reader: &mut R, line: &mut Vec<u8>) -> bool {
+    line.clear();
+    loop {
+        let buf = match reader.fill_buf() {
+            Ok([]) | Err(_) => return !line.is_empty(),
+            Ok(b) => b,
+        };
+        let (chunk, done) = match memchr::memchr(b'\n', buf) {
+            Some(i) => (&buf[..=i], true),
+            None => (buf, false),
+        };
+        // The bound plus the line end: a longer kept line was cut.
+        let room = (MAX_HEADER_LINE + 2).saturating_sub(line.len());
+        line.extend_from_slice(&chunk[..chunk.len().min(room)]);
+        let n = chunk.len();
+        reader.consume(n);
+        if done {
+            return true;
+        }
+    }
+}
 
 /// Serves the protocol over a byte stream (stdin/stdout in the CLI) until `exit` or the end
 /// of input.
@@ -93,13 +123,19 @@ fn read_loop<R: BufRead, W: Write>(mut reader: R, tx: crossbeam_channel::Sender<
     loop {
         let mut size: Option<usize> = None;
         let mut header_error = None;
+        let mut cut_header = false;
+        let mut raw = Vec::new();
         loop {
-            let mut line = String::new();
-            match reader.read_line(&mut line) {
-                Ok(0) | Err(_) => return,
-                Ok(_) => {}
+            if !read_header_line(&mut reader, &mut raw) {
+                return;
             }
-            let line = line.trim_end_matches(['\r', '\n']);
+            let text = String::from_utf8_lossy(&raw);
+            let line = text.trim_end_matches(['\r', '\n']);
+            if line.len() > MAX_HEADER_LINE {
+                header_error = Some(format!("header line longer than {MAX_HEADER_LINE} bytes"));
+                cut_header = true;
+                continue;
+            }
             if line.is_empty() {
                 if size.is_some() || header_error.is_some() {
                     break;
@@ -119,8 +155,13 @@ fn read_loop<R: BufRead, W: Write>(mut reader: R, tx: crossbeam_channel::Sender<
             reply(serde_json::Value::Null, -32700, header_error.unwrap_or_else(|| "no Content-Length".to_string()));
             continue;
         };
-        if size > MAX_MESSAGE {
-            reply(serde_json::Value::Null, -32700, format!("message of {size} bytes is too large"));
+        // A message with a cut header line is refused whole: what was cut may have framed it.
+        if size > MAX_MESSAGE || cut_header {
+            let why = match header_error {
+                Some(e) if cut_header => e,
+                _ => format!("message of {size} bytes is too large"),
+            };
+            reply(serde_json::Value::Null, -32700, why);
             // Skip the body in bounded chunks.
             let mut left = size;
             let mut chunk = vec![0u8; 1 << 16];

@@ -70,6 +70,11 @@ fn line_span(text: &str, start: usize) -> Span {
 
 /// Reads a trace. All problems are returned (up to a few dozen bad lines).
 pub fn parse_trace(text: &str) -> Result<Trace, Vec<PlotError>> {
+    parse_trace_bounded(text, MAX_ROWS)
+}
+
+/// [`parse_trace`] with a row bound other than [`MAX_ROWS`].
+pub fn parse_trace_bounded(text: &str, max_rows: usize) -> Result<Trace, Vec<PlotError>> {
     let whole = Span::new(0, text.len());
     let mut reader = csv::ReaderBuilder::new().has_headers(true).flexible(false).from_reader(text.as_bytes());
     let header_span = line_span(text, 0);
@@ -115,8 +120,8 @@ pub fn parse_trace(text: &str) -> Result<Trace, Vec<PlotError>> {
         };
         let (line, start) = rec.position().map_or((0, 0), |p| (p.line(), p.byte() as usize));
         let span = line_span(text, start);
-        if rows.len() >= MAX_ROWS {
-            errors.push(PlotError::TooLong { max: MAX_ROWS, location: span });
+        if rows.len() >= max_rows {
+            errors.push(PlotError::TooLong { max: max_rows, location: span });
             break;
         }
         let get = |c: usize| rec.get(c).unwrap_or("").trim();

@@ -133,13 +133,13 @@ fn plan_with_wide_actions(actions: usize) -> Vec<u8> {
     s.into_bytes()
 }
 
-/// One line of `n` misspelt parameter declarations: many diagnostics, all on one long line.
+/// One line of `n` parameters of a misspelt type: `n` diagnostics, all on one long line.
 fn skill_with_long_line(n: usize) -> Vec<u8> {
-    let mut s = String::from("skill Long { category assembly; params {");
+    let mut s = String::from("skill Long { category assembly");
     for i in 0..n {
-        s.push_str(&format!(" q{i}: lenght = {i};"));
+        s.push_str(&format!(" param q{i}: lenght = {i}"));
     }
-    s.push_str(" } }\n");
+    s.push_str(" }\n");
     s.into_bytes()
 }
 
@@ -190,7 +190,8 @@ fn readers_cost_the_same_per_byte_at_any_size() {
     let skill = |d: &[u8]| {
         harness::skill_front_end(d);
     };
-    assert!(!harness::skill_front_end(&skill_with_long_line(10)).codes.is_empty());
+    let out = harness::skill_front_end(&skill_with_long_line(10));
+    assert_eq!(out.codes, vec!["skillc::lower::unknown_param_type"; 10]);
     assert_linear("a long line of diagnostics", &skill, &skill_with_long_line(500), &skill_with_long_line(4_000));
 
     let scene = |d: &[u8]| {
