@@ -114,6 +114,10 @@ impl Compiled {
     /// is attributed to the source of that part's skill; one already reported for the skill
     /// itself (same source, code and place) is not repeated.
     pub fn check(&self, sources: &[SourceId]) -> Vec<Diag> {
+        crate::suggest::bounded(|| self.check_sources(sources))
+    }
+
+    fn check_sources(&self, sources: &[SourceId]) -> Vec<Diag> {
         let mut out = Vec::new();
         let mut seen = std::collections::HashSet::new();
         let chosen = self.skills.iter().filter(|s| sources.contains(&s.source));
@@ -278,7 +282,7 @@ impl Library {
                 }
             }
         }
-        let lowered = lower::lower_all(&inputs);
+        let lowered = crate::suggest::bounded(|| lower::lower_all(&inputs));
         let mut skills = Vec::with_capacity(lowered.len());
         for ((l, inp), &id) in lowered.into_iter().zip(&inputs).zip(&owners) {
             let on_replaced = self.sources[id].builtin && inp.skill.composite && replaced.contains(inp.skill.name.text.as_str());

@@ -143,6 +143,20 @@ fn skill_with_long_line(n: usize) -> Vec<u8> {
     s.into_bytes()
 }
 
+/// `n` goal states and `n` transitions to misspelt ones: every unknown name is compared with
+/// every declared one for "did you mean", unless the suggestions' budget stops it.
+fn skill_with_misspelt_states(n: usize) -> Vec<u8> {
+    let mut s = String::from("skill S {\n  category assembly\n  net {\n    initial start\n");
+    for i in 0..n {
+        s.push_str(&format!("    success st{i}\n"));
+    }
+    for i in 0..n {
+        s.push_str(&format!("    T{i}: start -> sx{i}q\n"));
+    }
+    s.push_str("  }\n}\n");
+    s.into_bytes()
+}
+
 fn scene_with_parts(n: usize) -> Vec<u8> {
     let mut s = String::new();
     for i in 0..n {
@@ -193,6 +207,9 @@ fn readers_cost_the_same_per_byte_at_any_size() {
     let out = harness::skill_front_end(&skill_with_long_line(10));
     assert_eq!(out.codes, vec!["skillc::lower::unknown_param_type"; 10]);
     assert_linear("a long line of diagnostics", &skill, &skill_with_long_line(500), &skill_with_long_line(4_000));
+    let out = harness::skill_front_end(&skill_with_misspelt_states(10));
+    assert!(out.has("skillc::lower::unknown_state"), "{out:?}");
+    assert_linear("misspelt names among many declared", &skill, &skill_with_misspelt_states(500), &skill_with_misspelt_states(4_000));
 
     let scene = |d: &[u8]| {
         harness::scene(d);
