@@ -7,7 +7,7 @@ pub mod error;
 #[cfg(test)]
 mod tests;
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use crate::ast;
 use crate::dims::{parse_unit, DimSet, Quantity};
@@ -196,6 +196,19 @@ struct Prim<'a> {
     r1: Vec<R1Rule>,
     r2_1: Vec<R21Rule>,
     r2_2: Vec<R22Rule>,
+    /// Name look-ups, hashed: a skill of thousands of states would otherwise cost states
+    /// times references.
+    index: Index,
+}
+
+/// The first declaration of each name, by kind: indices into `Prim`'s lists.
+#[derive(Default)]
+struct Index {
+    params: HashMap<String, usize>,
+    failed_params: HashSet<String>,
+    nodes: HashMap<String, usize>,
+    states: HashMap<String, usize>,
+    labels: HashMap<String, usize>,
 }
 
 /// Keeps the first occurrence of a once-only item and reports the others.
@@ -326,6 +339,7 @@ fn lower_primitive(skill: &ast::Skill, file: &str) -> Lowered {
         r1: Vec::new(),
         r2_1: Vec::new(),
         r2_2: Vec::new(),
+        index: Index::default(),
     };
     let m = meta_items(skill, &mut p.errors);
     for item in &skill.items {
@@ -397,6 +411,7 @@ impl Prim<'_> {
         self.param_inner(d);
         if self.errors.len() > before && self.params.iter().all(|p| p.name != d.name.text) {
             self.failed_params.push(d.name.text.clone());
+            self.index.failed_params.insert(d.name.text.clone());
         }
     }
 
@@ -410,7 +425,7 @@ impl Prim<'_> {
             });
             return;
         }
-        if let Some(first) = self.params.iter().find(|q| &q.name == name) {
+        if let Some(first) = self.index.params.get(name).and_then(|&i| self.params.get(i)) {
             self.errors.push(LowerError::DuplicateParam { name: name.clone(), location: d.name.span, first: first.span });
             return;
         }
@@ -433,6 +448,7 @@ impl Prim<'_> {
             },
             None => None,
         };
+        self.index.params.insert(name.clone(), self.params.len());
         self.params.push(Param {
             name: name.clone(),
             quantity,
@@ -443,7 +459,7 @@ impl Prim<'_> {
     }
 
     fn node(&mut self, n: &ast::NodeDecl) {
-        if let Some(first) = self.nodes.iter().find(|x| x.name == n.name.text) {
+        if let Some(first) = self.index.nodes.get(&n.name.text).and_then(|&i| self.nodes.get(i)) {
             self.errors.push(LowerError::DuplicateNode { name: n.name.text.clone(), location: n.name.span, first: first.name_span });
             return;
         }
@@ -488,6 +504,7 @@ impl Prim<'_> {
                 }
             }
         }
+        self.index.nodes.insert(n.name.text.clone(), self.nodes.len());
         self.nodes.push(TemplateNode { name: n.name.text.clone(), interpolation, types, span: n.span, name_span: n.name.span });
     }
 
@@ -501,7 +518,7 @@ impl Prim<'_> {
     }
 
     fn node_id(&mut self, w: &ast::Word) -> Option<usize> {
-        let found = self.nodes.iter().position(|n| n.name == w.text);
+        let found = self.index.nodes.get(&w.text).copied();
         if found.is_none() {
             let names: Vec<&str> = self.nodes.iter().map(|n| n.name.as_str()).collect();
             let hint = hint_for(&w.text, &names, "the skill declares no trajectory nodes");
@@ -511,7 +528,7 @@ impl Prim<'_> {
     }
 
     fn state_id(&mut self, w: &ast::Word) -> Option<usize> {
-        let found = self.states.iter().position(|s| s.name == w.text);
+        let found = self.index.states.get(&w.text).copied();
         if found.is_none() {
             let names: Vec<&str> = self.states.iter().map(|s| s.name.as_str()).collect();
             let hint = hint_for(&w.text, &names, "the net declares no states");
@@ -521,8 +538,8 @@ impl Prim<'_> {
     }
 
     fn param_id(&mut self, w: &ast::Word) -> Option<usize> {
-        let found = self.params.iter().position(|p| p.name == w.text);
-        if found.is_none() && !self.failed_params.contains(&w.text) {
+        let found = self.index.params.get(&w.text).copied();
+        if found.is_none() && !self.index.failed_params.contains(&w.text) {
             let names: Vec<&str> = self.params.iter().map(|p| p.name.as_str()).chain(self.failed_params.iter().map(|s| s.as_str())).collect();
             let hint = hint_for(&w.text, &names, "the skill declares no parameters; write a literal with its unit");
             self.errors.push(LowerError::UnknownParam { name: w.text.clone(), hint, location: w.span });
@@ -772,7 +789,8 @@ impl Prim<'_> {
         }
         for it in items {
             if let ast::NetItem::State(s) = it {
-                let id = self.states.iter().position(|x| x.name == s.name.text && x.name_span == s.name.span);
+                // Only the first declaration of a name was kept.
+                let id = self.index.states.get(&s.name.text).copied().filter(|&i| self.states.get(i).is_some_and(|x| x.name_span == s.name.span));
                 for a in &s.attrs {
                     if let ast::StateAttr::Controls(src) = a {
                         self.r21(id, src, src.span);
@@ -788,7 +806,7 @@ impl Prim<'_> {
     }
 
     fn state(&mut self, s: &ast::StateDecl) {
-        if let Some(first) = self.states.iter().find(|x| x.name == s.name.text) {
+        if let Some(first) = self.index.states.get(&s.name.text).and_then(|&i| self.states.get(i)) {
             self.errors.push(LowerError::DuplicateState { name: s.name.text.clone(), location: s.name.span, first: first.name_span });
             return;
         }
@@ -829,12 +847,13 @@ impl Prim<'_> {
                 ast::StateAttr::Controls(_) => {}
             }
         }
+        self.index.states.insert(st.name.clone(), self.states.len());
         self.states.push(st);
     }
 
     fn transition(&mut self, t: &ast::Transition) {
         if let Some(l) = &t.label {
-            if let Some(first) = self.transitions.iter().find(|x| x.label.as_deref() == Some(l.text.as_str())) {
+            if let Some(first) = self.index.labels.get(&l.text).and_then(|&i| self.transitions.get(i)) {
                 self.errors.push(LowerError::DuplicateLabel { name: l.text.clone(), location: l.span, first: first.span });
             }
         }
@@ -861,6 +880,7 @@ impl Prim<'_> {
             }
         });
         let id = self.transitions.len();
+        let rules_before = self.r2_2.len();
         let event = match &t.guard {
             None => Event::Primitive,
             Some(ast::Guard::ToolFinished(_)) => Event::ToolFinished,
@@ -871,10 +891,14 @@ impl Prim<'_> {
             }
         };
         let (Some(kind), Some(from), Some(to)) = (kind, from, to) else {
-            // Keep the R2.2 rules consistent with the transitions that exist.
-            self.r2_2.retain(|r| r.transition != id);
+            // Keep the R2.2 rules consistent with the transitions that exist: this
+            // transition's rules are the ones just added.
+            self.r2_2.truncate(rules_before);
             return;
         };
+        if let Some(l) = &t.label {
+            self.index.labels.entry(l.text.clone()).or_insert(self.transitions.len());
+        }
         self.transitions.push(TemplateTransition {
             label: t.label.as_ref().map(|l| l.text.clone()),
             kind,
@@ -890,8 +914,8 @@ impl Prim<'_> {
     }
 
     fn rule(&mut self, r: &ast::RuleDecl) {
-        let is_state = self.states.iter().position(|s| s.name == r.name.text);
-        let is_label = self.transitions.iter().position(|t| t.label.as_deref() == Some(r.name.text.as_str()));
+        let is_state = self.index.states.get(&r.name.text).copied();
+        let is_label = self.index.labels.get(&r.name.text).copied();
         match &r.body {
             ast::RuleBody::Controls(src) => {
                 if is_state.is_none() && is_label.is_some() {

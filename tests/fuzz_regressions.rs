@@ -157,6 +157,23 @@ fn skill_with_misspelt_states(n: usize) -> Vec<u8> {
     s.into_bytes()
 }
 
+/// A net of `n` motion states in a chain: every state, transition and reference resolved
+/// by name.
+fn skill_with_chain(n: usize) -> Vec<u8> {
+    let mut s = String::from(
+        "skill C {\n  category assembly\n  trajectory {\n    node a linear { z: finiteChange; F: zero }\n  }\n  map a {\n    initial = target(1)\n    final = target(2)\n  }\n  net {\n    initial start\n",
+    );
+    for i in 0..n {
+        s.push_str(&format!("    motion m{i} linearMotion controls a.final[z]\n"));
+    }
+    s.push_str("    goal g\n    T0: precondition start -> m0 when z = a.initial\n");
+    for i in 1..n {
+        s.push_str(&format!("    T{i}: completion m{} -> m{i} when z >= a.final\n", i - 1));
+    }
+    s.push_str(&format!("    TG: completion m{} -> g when z >= a.final\n  }}\n}}\n", n - 1));
+    s.into_bytes()
+}
+
 fn scene_with_parts(n: usize) -> Vec<u8> {
     let mut s = String::new();
     for i in 0..n {
@@ -209,6 +226,9 @@ fn readers_cost_the_same_per_byte_at_any_size() {
     assert_linear("a long line of diagnostics", &skill, &skill_with_long_line(500), &skill_with_long_line(4_000));
     let out = harness::skill_front_end(&skill_with_misspelt_states(10));
     assert!(out.has("skillc::lower::unknown_state"), "{out:?}");
+    let out = harness::skill_front_end(&skill_with_chain(10));
+    assert!(!out.has("skillc::lower::unknown_state") && out.has("skillc::check::missing_complete"), "{out:?}");
+    assert_linear("a chain of many states", &skill, &skill_with_chain(1_000), &skill_with_chain(8_000));
     assert_linear("misspelt names among many declared", &skill, &skill_with_misspelt_states(500), &skill_with_misspelt_states(4_000));
 
     let scene = |d: &[u8]| {
