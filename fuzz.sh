@@ -52,12 +52,19 @@ seed lsp stdlib_skills/*.skill
 # Cells and arm models: the JSON examples of docs/cell.md.
 awk '/^```json/{n++; f=1; next} /^```/{f=0} f{print > "'"$seeds"'/cell/doc_" n ".json"}' docs/cell.md
 cp "$seeds"/cell/doc_*.json "$seeds/arm_model/" 2>/dev/null || true
-# A joint log: the first rows of the calibration plan's log.
-cargo run --quiet --release -- run examples/calibration/plan.xml --log-joints "$seeds/joint_log/full.csv" >/dev/null 2>&1 || true
-if [ -f "$seeds/joint_log/full.csv" ]; then
-  head -n 40 "$seeds/joint_log/full.csv" > "$seeds/joint_log/calibration.csv"
-  rm "$seeds/joint_log/full.csv"
-fi
+# A joint log: the columns of src/estimate/log.rs (time, q, dq, tau_mot, tau_ff,
+# tau_grav for 7 joints, the true wrench) and a few rows.
+{
+  cols=(time)
+  for g in q dq tau_mot tau_ff tau_grav; do for i in 1 2 3 4 5 6 7; do cols+=("$g$i"); done; done
+  cols+=(Fx Fy Fz Tx Ty Tz)
+  (IFS=,; echo "${cols[*]}")
+  for r in 0 1 2 3; do
+    row=("0.00$((r * 4))")
+    for ((k = 1; k < ${#cols[@]}; k++)); do row+=("0.$((r + k))"); done
+    (IFS=,; echo "${row[*]}")
+  done
+} > "$seeds/joint_log/synthetic.csv"
 # The language server: one didOpen (op byte 0, position 0 0) per stdlib file.
 for f in stdlib_skills/*.skill; do
   { printf '\x00\x00\x00'; cat "$f"; printf '\x00\x05\x03\x04\x00\x02\x01\x01'; } > "$seeds/lsp/$(basename "$f").bin"

@@ -11,6 +11,7 @@ pub mod error;
 mod graph;
 mod guards;
 mod net;
+mod requirements;
 mod rules;
 #[cfg(test)]
 mod tests;
@@ -22,6 +23,24 @@ use crate::ir::{NodeId, Part, SkillTemplate, StateId, StateKind, TemplateState};
 /// Long explanations of the checker's codes, for `skillc explain`.
 pub const EXPLANATIONS: &[(&str, &str)] = error::EXPLANATIONS;
 
+/// The largest retry bound accepted by default (`skillc check --max-retries N` sets
+/// another): a retry repeats a motion into contact, and a bound in the thousands is a
+/// retry loop in all but name.
+pub const DEFAULT_MAX_RETRIES: u32 = 100;
+
+/// Settings of the checker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    /// The largest retry bound (`max N`, or a count parameter's default) accepted.
+    pub max_retries: u32,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { max_retries: DEFAULT_MAX_RETRIES }
+    }
+}
+
 /// Checks one skill template and returns every error and warning found.
 pub fn check_skill(skill: &SkillTemplate) -> Vec<CheckError> {
     check_skill_by_part(skill).into_iter().map(|(_, e)| e).collect()
@@ -31,18 +50,27 @@ pub fn check_skill(skill: &SkillTemplate) -> Vec<CheckError> {
 /// skill-level ones). A composite's parts keep the spans of the files their skills come from,
 /// so a caller renders a part's diagnostics against `skill.parts[i].skill`'s file.
 pub fn check_skill_by_part(skill: &SkillTemplate) -> Vec<(Option<usize>, CheckError)> {
+    check_skill_by_part_with(skill, &Options::default())
+}
+
+/// [`check_skill_by_part`] with explicit [`Options`].
+pub fn check_skill_by_part_with(skill: &SkillTemplate, options: &Options) -> Vec<(Option<usize>, CheckError)> {
     let mut all = Vec::new();
     if skill.parts.is_empty() {
         all.push((None, CheckError::MissingInitial { part: skill.name.clone(), location: skill.name_span }));
         return all;
     }
     for (i, part) in skill.parts.iter().enumerate() {
-        let cx = Cx::new(skill, part);
+        let mut cx = Cx::new(skill, part);
+        cx.options = *options;
         let mut out = Vec::new();
         net::check(&cx, &mut out);
         graph::check(&cx, &mut out);
         rules::check(&cx, &mut out);
         guards::check(&cx, &mut out);
+        if !skill.is_composite() {
+            requirements::check(&cx, &mut out);
+        }
         // In a composite, the part-level rules that point at the skill's own name point into
         // the composite's file.
         let on_name = |e: &CheckError| {
@@ -53,6 +81,7 @@ pub fn check_skill_by_part(skill: &SkillTemplate) -> Vec<(Option<usize>, CheckEr
     if skill.is_composite() {
         let mut out = Vec::new();
         composite(skill, &mut out);
+        requirements::composite(skill, &mut out);
         all.extend(out.into_iter().map(|e| (None, e)));
     }
     all
@@ -92,6 +121,8 @@ pub(crate) struct Cx<'a> {
     pub r22_of: Vec<Vec<usize>>,
     /// Per node, indices into `part.r1` of its R1 rules.
     pub r1_of: Vec<Vec<usize>>,
+    /// The checker's settings.
+    pub options: Options,
 }
 
 impl<'a> Cx<'a> {
@@ -117,7 +148,7 @@ impl<'a> Cx<'a> {
                 v.push(i);
             }
         }
-        Cx { skill, part, prefix, r21_of, r22_of, r1_of }
+        Cx { skill, part, prefix, r21_of, r22_of, r1_of, options: Options::default() }
     }
 
     /// The state with id `s`, if it exists.

@@ -114,10 +114,15 @@ impl Compiled {
     /// is attributed to the source of that part's skill; one already reported for the skill
     /// itself (same source, code and place) is not repeated.
     pub fn check(&self, sources: &[SourceId]) -> Vec<Diag> {
-        crate::suggest::bounded(|| self.check_sources(sources))
+        self.check_with(sources, &crate::check::Options::default())
     }
 
-    fn check_sources(&self, sources: &[SourceId]) -> Vec<Diag> {
+    /// [`Compiled::check`] with explicit checker settings.
+    pub fn check_with(&self, sources: &[SourceId], options: &crate::check::Options) -> Vec<Diag> {
+        crate::suggest::bounded(|| self.check_sources(sources, options))
+    }
+
+    fn check_sources(&self, sources: &[SourceId], options: &crate::check::Options) -> Vec<Diag> {
         let mut out = Vec::new();
         let mut seen = std::collections::HashSet::new();
         let chosen = self.skills.iter().filter(|s| sources.contains(&s.source));
@@ -126,7 +131,7 @@ impl Compiled {
             chosen.partition(|s| s.template.as_ref().is_some_and(|t| !t.is_composite()));
         for s in prims.into_iter().chain(comps) {
             let Some(t) = &s.template else { continue };
-            for (part, e) in crate::check::check_skill_by_part(t) {
+            for (part, e) in crate::check::check_skill_by_part_with(t, options) {
                 let source = part
                     .and_then(|i| t.parts.get(i))
                     .and_then(|p| self.skills.iter().find(|k| k.name == p.skill))

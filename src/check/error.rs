@@ -271,6 +271,47 @@ pub enum CheckError {
         #[label("here")]
         location: Span,
     },
+    /// A retry bound above the checker's ceiling.
+    #[error("retry bound {bound} is above the ceiling of {ceiling}")]
+    #[diagnostic(code(skillc::check::retry_bound_too_high), help("retries exist to recover from a few failed attempts; lower the bound, or raise the ceiling with `--max-retries N` if the process really needs it"))]
+    RetryBoundTooHigh {
+        /// The bound as written.
+        bound: String,
+        /// The ceiling.
+        ceiling: u32,
+        /// The bound.
+        #[label("too many retries")]
+        location: Span,
+    },
+    /// A tolerance of zero or below.
+    #[error("tolerance on {dims} is {value}, not positive")]
+    #[diagnostic(code(skillc::check::non_positive_tolerance), help("`=` holds within the tolerance band; give the band a positive width"))]
+    NonPositiveTolerance {
+        /// The dims it applies to.
+        dims: String,
+        /// The value, or the parameter and its default.
+        value: String,
+        /// The tolerance.
+        #[label("no band")]
+        location: Span,
+    },
+    /// A condition on forces or torques in a skill that does not require their sensor.
+    #[error("`{skill}`{} supervises {sensor}s but does not require a {sensor} sensor", part.as_ref().map(|p| format!(" (through its part `{p}`)")).unwrap_or_default())]
+    #[diagnostic(code(skillc::check::condition_without_sensor), help("add `{sensor}` to the skill's `requires ... sensors(...)`, so the linker only selects it for an arm that can measure it"))]
+    ConditionWithoutSensor {
+        /// The sensor the condition needs (`force` or `torque`).
+        sensor: &'static str,
+        /// The skill.
+        skill: String,
+        /// The part whose condition it is, in a composite.
+        part: Option<String>,
+        /// The condition (a primitive) or the composite's requirements.
+        #[label("needs a {sensor} sensor")]
+        location: Span,
+        /// The requirements of a primitive.
+        #[label("requirements here")]
+        requires: Option<Span>,
+    },
     /// `max` on a transition that is no retry.
     #[error("`max` bounds a transition that is no retry")]
     #[diagnostic(code(skillc::check::max_on_non_retry), help("only retry transitions are counted; mark the transition `retry` or drop `max`"))]
@@ -832,6 +873,21 @@ pub const EXPLANATIONS: &[(&str, &str)] = &[
     ("skillc::check::invalid_retry_bound",
      "A retry bound is a count: a positive whole number literal, or a `count` parameter with a \
       default."),
+    ("skillc::check::retry_bound_too_high",
+     "The thesis bounds retries to rule out endless loops (7.3.2); a bound in the millions \
+      does so in name only. Bounds above the ceiling (100 by default, `skillc check \
+      --max-retries N`) are errors."),
+    ("skillc::check::non_positive_tolerance",
+     "An `=` condition holds while the value lies within the tolerance band around its \
+      target. A tolerance of 0 or below leaves no band: the condition never holds (a retry or \
+      start check waits forever), and the proofs that guards exclude each other assume a \
+      band of positive width."),
+    ("skillc::check::condition_without_sensor",
+     "A condition on Fx..Fz needs a force sensor, one on Tx..Tz a torque sensor (estimated \
+      forces count as a force sensor). The linker selects skills by their `requires`; a \
+      skill that supervises forces without requiring a force sensor is selected for arms \
+      whose force conditions can never fire. A composite is selected by its own \
+      `requires`, which must cover every part's conditions."),
     ("skillc::check::max_on_non_retry",
      "Only retry transitions are counted at run time; `max` on another transition has no \
       effect."),

@@ -157,6 +157,19 @@ fn retry_bounds(cx: &Cx, out: &mut Vec<CheckError>) {
                 };
                 if let Some(reason) = reason {
                     out.push(CheckError::InvalidRetryBound { reason, location: b.span });
+                    continue;
+                }
+                let value = match &b.value {
+                    Value::Literal { value, .. } => Some(*value),
+                    Value::Param { param, .. } => cx.part.params.get(*param).and_then(|p| p.default),
+                };
+                let ceiling = cx.options.max_retries;
+                if let Some(v) = value.filter(|v| *v > f64::from(ceiling)) {
+                    let what = match &b.value {
+                        Value::Param { param, .. } => format!("`{}` defaults to {v}", cx.part.params.get(*param).map_or("?", |p| p.name.as_str())),
+                        Value::Literal { .. } => format!("{v}"),
+                    };
+                    out.push(CheckError::RetryBoundTooHigh { bound: what, ceiling, location: b.span });
                 }
             }
             (None, false) => {}

@@ -19,7 +19,31 @@ pub(super) fn check(cx: &Cx, out: &mut Vec<CheckError>) {
     r22(cx, out);
     motion_exits(cx, out);
     units(cx, out);
+    tolerances(cx, out);
     unused(cx, out);
+}
+
+/// Every tolerance positive: `=` holds within the band, so with 0 it never holds, and the
+/// guard proofs assume a band of positive width.
+fn tolerances(cx: &Cx, out: &mut Vec<CheckError>) {
+    let p = &cx.part;
+    for rule in &p.r1 {
+        for s in [&rule.initial, &rule.final_].into_iter().flatten() {
+            for a in &s.tolerance {
+                let (value, what) = match &a.value {
+                    Value::Literal { value, .. } => (Some(*value), format!("{value}")),
+                    Value::Param { param, .. } => match p.params.get(*param) {
+                        Some(q) => (q.default, format!("`{}` (default {})", q.name, q.default.map_or("none".to_string(), |d| d.to_string()))),
+                        None => (None, String::new()),
+                    },
+                };
+                // NaN fails `> 0` too.
+                if value.is_some_and(|v| !(v > 0.0)) {
+                    out.push(CheckError::NonPositiveTolerance { dims: a.dims.names(), value: what, location: a.span });
+                }
+            }
+        }
+    }
 }
 
 fn side_name(s: Side) -> &'static str {

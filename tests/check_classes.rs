@@ -1,0 +1,89 @@
+//! The checker classes for tolerances, retry ceilings and sensor requirements, through the
+//! text front end as an author writes them: the faults are caught with their codes, the
+//! near misses (a tiny positive band, the ceiling itself, a requirement that is there) are
+//! not, and hostile numbers (negative zero, 1e308) take the same path.
+
+use skillc::check::Options;
+use skillc::library::Library;
+
+const INSERT: &str = include_str!("fixtures/check/invalid_retry_bound.skill");
+
+/// The fixture's clean Insert (its `max f_jam` fault repaired), as `Insert2`.
+fn clean() -> String {
+    INSERT.replace("/*@*/max f_jam", "max retries").replace("skill Insert", "skill Insert2")
+}
+
+fn codes_with(text: &str, options: &Options) -> Vec<String> {
+    let mut lib = Library::with_stdlib();
+    let id = lib.add_source("author.skill", text.as_bytes());
+    let compiled = lib.compile();
+    let code = |d: &skillc::library::Diag| miette::Diagnostic::code(&d.error).map(|c| c.to_string()).unwrap_or_default();
+    let mut out: Vec<String> = compiled.diagnostics.iter().filter(|d| d.source == id).map(code).collect();
+    out.extend(compiled.check_with(&[id], options).iter().map(code));
+    out
+}
+
+fn codes(text: &str) -> Vec<String> {
+    codes_with(text, &Options::default())
+}
+
+fn has(codes: &[String], code: &str) -> bool {
+    codes.iter().any(|c| c == code)
+}
+
+#[test]
+fn the_clean_skill_raises_none_of_the_new_codes() {
+    let c = codes(&clean());
+    for code in ["skillc::check::non_positive_tolerance", "skillc::check::retry_bound_too_high", "skillc::check::condition_without_sensor"] {
+        assert!(!has(&c, code), "{code} on the clean skill: {c:?}");
+    }
+}
+
+#[test]
+fn tolerances_must_be_positive() {
+    let band = |v: &str| clean().replace("tolerance { pos = pos_tol; F = f_free }", &format!("tolerance {{ pos = pos_tol; F = {v} }}"));
+    for bad in ["0 N", "-0 N", "-1 N", "0"] {
+        assert!(has(&codes(&band(bad)), "skillc::check::non_positive_tolerance"), "{bad} accepted");
+    }
+    for good in ["1e-300 N", "0.3 N"] {
+        assert!(!has(&codes(&band(good)), "skillc::check::non_positive_tolerance"), "{good} refused");
+    }
+    // Through a parameter's default.
+    let by_param = clean().replace("param f_free: force = 0.3 N", "param f_free: force = 0 N");
+    assert!(has(&codes(&by_param), "skillc::check::non_positive_tolerance"));
+}
+
+#[test]
+fn retry_bounds_have_a_ceiling() {
+    let bound = |b: &str| clean().replace("max retries", &format!("max {b}"));
+    assert!(!has(&codes(&bound("100")), "skillc::check::retry_bound_too_high"), "the ceiling itself is accepted");
+    for bad in ["101", "1000000000", "1e308"] {
+        assert!(has(&codes(&bound(bad)), "skillc::check::retry_bound_too_high"), "max {bad} accepted");
+    }
+    let by_param = clean().replace("param retries: count = 3", "param retries: count = 5000");
+    assert!(has(&codes(&by_param), "skillc::check::retry_bound_too_high"));
+    // A configured ceiling.
+    assert!(!has(&codes_with(&by_param, &Options { max_retries: 5000 }), "skillc::check::retry_bound_too_high"));
+    assert!(has(&codes_with(&bound("3"), &Options { max_retries: 2 }), "skillc::check::retry_bound_too_high"));
+}
+
+#[test]
+fn force_and_torque_conditions_need_their_sensors() {
+    let no_force = clean().replace("sensors(force, position)", "sensors(position)");
+    assert!(has(&codes(&no_force), "skillc::check::condition_without_sensor"));
+    // Torque conditions need `torque`, which the skill does not list.
+    let torque = clean().replace("interrupt descend -> back_off   when any F > approach.final", "interrupt descend -> back_off   when any T > approach.final");
+    assert!(has(&codes(&torque), "skillc::check::condition_without_sensor"), "{:?}", codes(&torque));
+    let with_torque = torque.replace("sensors(force, position)", "sensors(force, torque, position)");
+    assert!(!has(&codes(&with_torque), "skillc::check::condition_without_sensor"), "{:?}", codes(&with_torque));
+}
+
+#[test]
+fn a_composite_requires_what_its_parts_supervise() {
+    let own = "skill MyPickAndInsert = PickUp + Transfer + Insert {\n  category assembly\n  requires tools(gripper) sensors(position)\n}\n";
+    let c = codes(own);
+    assert!(has(&c, "skillc::check::condition_without_sensor"), "{c:?}");
+    let inherited = "skill MyPickAndInsert = PickUp + Transfer + Insert {\n  category assembly\n}\n";
+    let c = codes(inherited);
+    assert!(!has(&c, "skillc::check::condition_without_sensor"), "{c:?}");
+}
