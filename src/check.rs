@@ -11,6 +11,7 @@ pub mod error;
 mod graph;
 mod guards;
 mod net;
+mod node_types;
 mod requirements;
 mod rules;
 #[cfg(test)]
@@ -68,6 +69,7 @@ pub fn check_skill_by_part_with(skill: &SkillTemplate, options: &Options) -> Vec
         graph::check(&cx, &mut out);
         rules::check(&cx, &mut out);
         guards::check(&cx, &mut out);
+        node_types::check(&cx, &mut out);
         if !skill.is_composite() {
             requirements::check(&cx, &mut out);
         }

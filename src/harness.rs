@@ -54,10 +54,11 @@ fn text(data: &[u8]) -> String {
     String::from_utf8_lossy(data).into_owned()
 }
 
-/// The skill front end (parse, lower, check) on one file next to the standard library:
-/// never panics, every diagnostic renders.
+/// The skill front end (parse, lower, check) on one file, next to the standard library when
+/// it may compose skills (it has a `+`; compiling the library costs most of a run
+/// otherwise): never panics, every diagnostic renders.
 pub fn skill_front_end(data: &[u8]) -> Outcome {
-    let mut lib = Library::with_stdlib();
+    let mut lib = if data.contains(&b'+') { Library::with_stdlib() } else { Library::new() };
     let id = lib.add_source("fuzz.skill", data);
     let compiled = lib.compile();
     let checked = compiled.check(&[id]);
@@ -71,8 +72,8 @@ pub fn skill_front_end(data: &[u8]) -> Outcome {
 }
 
 /// The lowered skills of one file, spans removed (layout-independent).
-fn ir_of(text: &str) -> Option<serde_json::Value> {
-    let mut lib = Library::with_stdlib();
+fn ir_of(text: &str, stdlib: bool) -> Option<serde_json::Value> {
+    let mut lib = if stdlib { Library::with_stdlib() } else { Library::new() };
     let id = lib.add_source("fuzz.skill", text.as_bytes());
     let compiled = lib.compile();
     let skills: Vec<_> = compiled.skills.iter().filter(|s| s.source == id).map(|s| &s.template).collect();
@@ -89,7 +90,9 @@ pub fn fmt_round_trip(data: &[u8]) -> Outcome {
         Ok(once) => {
             let twice = crate::fmt::format(&once);
             assert_eq!(twice.as_ref().ok(), Some(&once), "fmt is not idempotent");
-            assert_eq!(ir_of(&src), ir_of(&once), "fmt changed the compiled skills");
+            // With the library only when the file may compose skills, as in `skill_front_end`.
+            let stdlib = src.contains('+');
+            assert_eq!(ir_of(&src, stdlib), ir_of(&once, stdlib), "fmt changed the compiled skills");
             assert_eq!(crate::fmt::comment_texts(&src), crate::fmt::comment_texts(&once), "fmt lost or reordered comments");
             out.accepted = true;
         }

@@ -1011,7 +1011,11 @@ fn lower_composite(
             parts.push(part);
         }
         // A composite component hands over from its last part, the one that ends its net.
-        if let (Some(Some(state)), Some(last)) = (skill.until.get(k), parts.get_mut(first..).and_then(|p| p.last_mut())) {
+        // The composite's last part has nothing to hand over to: cutting it would drop its
+        // release and retract and end the skill holding the part.
+        if let Some(Some(state)) = skill.until.get(k).filter(|_| k + 1 == skill.parts.len()) {
+            errors.push(LowerError::HandoverOnLastPart { part: w.text.clone(), state: state.text.clone(), location: state.span });
+        } else if let (Some(Some(state)), Some(last)) = (skill.until.get(k), parts.get_mut(first..).and_then(|p| p.last_mut())) {
             hand_over(last, state, &mut errors);
         }
         let here = |s: &Spanned<String>| Spanned { value: s.value.clone(), span: w.span };
@@ -1048,11 +1052,20 @@ fn lower_composite(
             _ => {}
         }
     }
-    if let Some((given, _)) = m.activities {
-        if given.len() != activities.len() {
+    if let Some((given, span)) = m.activities {
+        // One activity drives every part from one action; otherwise the list renames the
+        // parts' activities one for one, and must have as many.
+        if given.len() == 1 {
             for p in &mut parts {
                 p.action = 0;
             }
+        } else if given.len() != activities.len() {
+            errors.push(LowerError::ActivitiesMismatch {
+                given: given.len(),
+                expected: activities.iter().map(|a| a.value.as_str()).collect::<Vec<_>>().join(" "),
+                count: activities.len(),
+                location: span,
+            });
         }
         activities = given.iter().map(spanned_word).collect();
     }

@@ -312,6 +312,36 @@ pub enum CheckError {
         #[label("requirements here")]
         requires: Option<Span>,
     },
+    /// `finiteChange` dims whose node gets both states from the same target.
+    #[error("node `{node}` changes {dims} (finiteChange), but both its states copy them from the same target")]
+    #[diagnostic(code(skillc::check::finite_change_unchanged), help("take the final state from another target, give it an `offset`, or declare the dims `constant`"))]
+    FiniteChangeUnchanged {
+        /// The node.
+        node: String,
+        /// The dims.
+        dims: String,
+        /// The final side.
+        #[label("the same target as the initial state")]
+        location: Span,
+        /// The initial side.
+        #[label("initial state")]
+        initial: Span,
+    },
+    /// `constant` dims whose node gets its states from two different targets.
+    #[error("node `{node}` keeps {dims} constant, but its states come from two different targets")]
+    #[diagnostic(code(skillc::check::constant_from_two_targets), help("take the final state from `previous.final` or the initial state's target, or declare the dims `finiteChange`"))]
+    ConstantFromTwoTargets {
+        /// The node.
+        node: String,
+        /// The dims.
+        dims: String,
+        /// The final side.
+        #[label("another target")]
+        location: Span,
+        /// The initial side.
+        #[label("initial state")]
+        initial: Span,
+    },
     /// `max` on a transition that is no retry.
     #[error("`max` bounds a transition that is no retry")]
     #[diagnostic(code(skillc::check::max_on_non_retry), help("only retry transitions are counted; mark the transition `retry` or drop `max`"))]
@@ -888,6 +918,15 @@ pub const EXPLANATIONS: &[(&str, &str)] = &[
       skill that supervises forces without requiring a force sensor is selected for arms \
       whose force conditions can never fire. A composite is selected by its own \
       `requires`, which must cover every part's conditions."),
+    ("skillc::check::finite_change_unchanged",
+     "A `finiteChange` dimension changes by a bounded amount along its node (thesis 7.1.2). \
+      When the node's initial and final states both copy the dimension from the same target \
+      (no offset, no `with`), the change is zero by construction: the motion does nothing on \
+      it, and a completion waiting for it holds at once or never."),
+    ("skillc::check::constant_from_two_targets",
+     "A `constant` dimension keeps its initial value along the node. When the initial and \
+      final states copy it from two different targets of the action, the plan gives two \
+      independent values, and whenever they differ the node contradicts its own type."),
     ("skillc::check::max_on_non_retry",
      "Only retry transitions are counted at run time; `max` on another transition has no \
       effect."),

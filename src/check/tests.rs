@@ -162,7 +162,10 @@ impl B {
             name_span: Span::new(6, 10),
             span: Span::new(0, 99),
             file: "test.skill".into(),
-            meta: Metadata::default(),
+            meta: Metadata {
+                sensors: ["force", "position"].iter().map(|s| Spanned { value: (*s).to_string(), span: Span::new(0, 0) }).collect(),
+                ..Metadata::default()
+            },
             parts: vec![self.part.clone()],
             input_mask: vec![],
             composed_of: vec![],
@@ -978,7 +981,7 @@ fn warnings_for_suspicious_nets() {
     b.part.net.states[d].unproductive = true;
     let p = b.param("unused_force", Quantity::Force, Some(1.0));
     let n = b.node("spare", &[("z", NodeType::Constant)]);
-    let (i, f) = (b.target(1), b.target(2));
+    let (i, f) = (b.target(1), b.target(1));
     b.map(n, Some(i), Some(f));
     expect(&b, "interrupt_not_entered", b.part.net.states[s].name_span);
     expect(&b, "unproductive_before_complete", b.part.net.states[d].name_span);

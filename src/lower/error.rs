@@ -448,6 +448,38 @@ pub enum LowerError {
         #[label("no state of this name in the part's net")]
         location: Span,
     },
+    /// A hand-over on the composite's last part.
+    #[error("the last part `{part}` hands over at `{state}`, but no part follows")]
+    #[diagnostic(
+        code(skillc::lower::handover_on_last_part),
+        help("remove `until {state}`: the last part runs its net to the end (release, retract); a hand-over belongs between two parts")
+    )]
+    HandoverOnLastPart {
+        /// The part skill.
+        part: String,
+        /// The hand-over state.
+        state: String,
+        /// The state word.
+        #[label("nothing to hand over to")]
+        location: Span,
+    },
+    /// A composite's `activities` with neither one entry nor one per part activity.
+    #[error("`activities` lists {given}, the parts have {count} ({expected})")]
+    #[diagnostic(
+        code(skillc::lower::activities_mismatch),
+        help("list one activity per part activity ({expected}) to rename them, or a single one to drive every part from one action")
+    )]
+    ActivitiesMismatch {
+        /// Entries given.
+        given: usize,
+        /// The parts' activities.
+        expected: String,
+        /// How many the parts have.
+        count: usize,
+        /// The `activities` item.
+        #[label("{given} activities")]
+        location: Span,
+    },
     /// `part` cannot hand over at `name`: it is a `kind` state.
     #[error("`{part}` cannot hand over at `{name}`: {problem}")]
     #[diagnostic(
@@ -507,5 +539,7 @@ pub const EXPLANATIONS: &[(&str, &str)] = &[
     ("skillc::lower::composite_cycle", "A composite is the concatenation of its parts, expanded at compile time. If a part is (or contains) the composite itself, the expansion never ends."),
     ("skillc::lower::unknown_handover_state", "`skill X = A until S + B` hands part A over to B at A's state S. S must be a state of A's net (for a composite A, of its last part's net)."),
     ("skillc::lower::handover_not_success", "A hand-over `A until S` ends part A where its success state S would proceed: the transitions leaving S go to a goal that starts the next part, and the states after S are dropped (A's later states such as opening the gripper and retracting never run). Only a success state (a good result) or the complete state (whose quality criteria lead to the success states, each of which then hands over) can hand over; a failure path always runs to its own goal."),
+    ("skillc::lower::handover_on_last_part", "A hand-over `A until S` cuts part A at S so that the next part takes over. On the last part nothing takes over: its release and retract would be dropped and the skill would end with the part still held."),
+    ("skillc::lower::activities_mismatch", "A composite's activities are its parts' activities in order, each part driven by its own action of the plan. An `activities` item either renames them one for one (as many entries as the parts have activities) or gives a single activity, which drives every part from one action. Any other count cannot say which action drives which part."),
     ("skillc::lower::part_has_errors", "A composite is expanded from its parts' lowered templates. A part with errors has none, so the composite is not built either; the part's own errors say what to fix."),
 ];

@@ -444,7 +444,7 @@ fn hand_over_at_the_complete_state_hands_over_at_its_success_states() {
 }
 
 #[test]
-fn hand_over_on_the_last_part_and_in_nested_composites() {
+fn hand_over_names_and_nested_composites() {
     let src = "
 skill P {
   activities P
@@ -460,26 +460,57 @@ skill P {
     up -> end
   }
 }
-skill PP = P + P until handover
-skill Nest = PP until done
+skill PP = P until handover + P
+skill Nest = P + PP until done + P
 ";
     let l = lower_src(src);
     for x in &l {
         assert!(x.errors.is_empty(), "{:#?}", x.errors);
     }
     let pp = l[1].template.as_ref().expect("PP");
-    assert_eq!(state_names(&pp.parts[0]), ["start", "done", "handover", "up", "end"]);
     // The new goal's name does not clash with the part's own states.
-    assert_eq!(state_names(&pp.parts[1]), ["start", "done", "handover", "handover_2"]);
-    // A composite component hands over from its last part (already cut here: cut again).
+    assert_eq!(state_names(&pp.parts[0]), ["start", "done", "handover", "handover_2"]);
+    assert_eq!(state_names(&pp.parts[1]), ["start", "done", "handover", "up", "end"]);
+    // A composite component hands over from its last part.
     let nest = l[2].template.as_ref().expect("Nest");
-    assert_eq!(state_names(&nest.parts[0]), state_names(&pp.parts[0]));
-    assert_eq!(state_names(&nest.parts[1]), ["start", "done", "handover", "handover_3"]);
+    assert_eq!(nest.parts.len(), 4);
+    assert_eq!(state_names(&nest.parts[0]), ["start", "done", "handover", "up", "end"]);
+    assert_eq!(state_names(&nest.parts[1]), state_names(&pp.parts[0]));
+    assert_eq!(state_names(&nest.parts[2]), ["start", "done", "handover", "handover_2"]);
+    assert_eq!(state_names(&nest.parts[3]), ["start", "done", "handover", "up", "end"]);
+}
+
+#[test]
+fn a_hand_over_on_the_last_part_is_an_error() {
+    let src = "
+skill P {
+  activities P
+  net {
+    initial start
+    complete done
+    success handover
+    goal end
+    start -> done
+    quality done -> handover
+    handover -> end
+  }
+}
+skill PP = P + P until handover
+skill One = P until done
+";
+    let l = lower_src(src);
+    for (x, at) in [(&l[1], "handover\nskill One"), (&l[2], "done\n")] {
+        let codes: Vec<String> = x.errors.iter().map(|e| e.code().map(|c| c.to_string()).unwrap_or_default()).collect();
+        assert_eq!(codes, ["skillc::lower::handover_on_last_part"]);
+        let offset = src.rfind(at).expect("the state word");
+        assert_eq!(x.errors[0].labels().and_then(|mut l| l.next()).map(|l| l.offset()), Some(offset));
+        assert!(x.template.is_none());
+    }
 }
 
 #[test]
 fn hand_over_errors() {
-    let l = lower_src(&format!("{STDLIB_INSERT}\nskill A = Insert until okk + Insert\nskill B = Insert until jammed + Insert\nskill C = Insert until descend\n"));
+    let l = lower_src(&format!("{STDLIB_INSERT}\nskill A = Insert until okk + Insert\nskill B = Insert until jammed + Insert\nskill C = Insert until descend + Insert\n"));
     let e: Vec<(String, String)> = l[1..]
         .iter()
         .flat_map(|x| x.errors.iter().map(|e| (e.code().map(|c| c.to_string()).unwrap_or_default(), format!("{e} {}", e.help().map(|h| h.to_string()).unwrap_or_default()))))
