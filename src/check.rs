@@ -7,6 +7,7 @@
 //! transition guards (overlap, quality criteria exclusive and exhaustive). For a composite,
 //! each part keeps its own net, so every part-level rule runs per part.
 
+mod entry;
 pub mod error;
 mod graph;
 mod guards;
@@ -70,6 +71,7 @@ pub fn check_skill_by_part_with(skill: &SkillTemplate, options: &Options) -> Vec
         rules::check(&cx, &mut out);
         guards::check(&cx, &mut out);
         node_types::check(&cx, &mut out);
+        entry::check(&cx, &mut out);
         if !skill.is_composite() {
             requirements::check(&cx, &mut out);
         }

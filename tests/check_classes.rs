@@ -87,3 +87,24 @@ fn a_composite_requires_what_its_parts_supervise() {
     let c = codes(inherited);
     assert!(!has(&c, "skillc::check::condition_without_sensor"), "{c:?}");
 }
+
+#[test]
+fn guards_that_hold_when_their_motion_starts() {
+    let stdlib_insert = include_str!("../stdlib_skills/insert.skill").replace("skill Insert", "skill Insert2");
+    assert!(!has(&codes(&stdlib_insert), "skillc::check::guard_holds_on_entry"));
+    // The completion's operator swapped: Fy starts at 0 N, below the 0.8 N threshold.
+    let swapped = stdlib_insert.replace("when Fy >= bottom.final", "when Fy <= bottom.final");
+    assert!(has(&codes(&swapped), "skillc::check::guard_holds_on_entry"), "{:?}", codes(&swapped));
+    // The threshold's sign flipped: 0 N >= -0.8 N.
+    let flipped = stdlib_insert.replace("param f_crit_success: force = 0.8 N", "param f_crit_success: force = -0.8 N");
+    assert!(has(&codes(&flipped), "skillc::check::guard_holds_on_entry"), "{:?}", codes(&flipped));
+    // A pose comparison against the start itself.
+    let at_start = stdlib_insert.replace("when Fy >= bottom.final", "when z >= approach.initial");
+    assert!(has(&codes(&at_start), "skillc::check::guard_holds_on_entry"), "{:?}", codes(&at_start));
+    // Undecidable from the template (the targets' values are the plan's): no diagnostic.
+    let unknown = stdlib_insert.replace("when Fy >= bottom.final", "when z <= approach.final");
+    assert!(!has(&codes(&unknown), "skillc::check::guard_holds_on_entry"), "{:?}", codes(&unknown));
+    // Negative zero is zero: 0 N >= -0 N holds.
+    let neg_zero = stdlib_insert.replace("param f_crit_success: force = 0.8 N", "param f_crit_success: force = -0 N");
+    assert!(has(&codes(&neg_zero), "skillc::check::guard_holds_on_entry"), "{:?}", codes(&neg_zero));
+}

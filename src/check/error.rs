@@ -342,6 +342,23 @@ pub enum CheckError {
         #[label("initial state")]
         initial: Span,
     },
+    /// A completion or interrupt that holds when its motion starts.
+    #[error("`{transition}` holds as soon as `{state}` is entered: the motion starts at `{node}.initial`, where its guard is already true")]
+    #[diagnostic(code(skillc::check::guard_holds_on_entry), help("with the parameter defaults the transition fires in the first cycle and the motion never runs; check the operator and the sign of the threshold"))]
+    GuardHoldsOnEntry {
+        /// The transition (label, or `from -> to`).
+        transition: String,
+        /// The motion state.
+        state: String,
+        /// The node the motion drives.
+        node: String,
+        /// The transition.
+        #[label("true at the start of the motion")]
+        location: Span,
+        /// The state.
+        #[label("entered here")]
+        entered: Span,
+    },
     /// `max` on a transition that is no retry.
     #[error("`max` bounds a transition that is no retry")]
     #[diagnostic(code(skillc::check::max_on_non_retry), help("only retry transitions are counted; mark the transition `retry` or drop `max`"))]
@@ -927,6 +944,13 @@ pub const EXPLANATIONS: &[(&str, &str)] = &[
      "A `constant` dimension keeps its initial value along the node. When the initial and \
       final states copy it from two different targets of the action, the plan gives two \
       independent values, and whenever they differ the node contradicts its own type."),
+    ("skillc::check::guard_holds_on_entry",
+     "A motion state that drives a node to its final state starts at the node's initial \
+      state. If a completion or interrupt leaving the state holds for that initial state, \
+      with every parameter at its default, it fires in the first cycle and the motion never \
+      runs. The checker decides this where the values are known: numbers from `with` values \
+      and parameter defaults, or the same target on both sides (where `=`, `<=` and `>=` \
+      hold)."),
     ("skillc::check::max_on_non_retry",
      "Only retry transitions are counted at run time; `max` on another transition has no \
       effect."),
