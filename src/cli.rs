@@ -8,6 +8,14 @@
 /// has gone, so nothing more is worth printing.
 pub(crate) fn write_stream(to_stderr: bool, args: std::fmt::Arguments<'_>) {
     use std::io::Write as _;
+    if !to_stderr {
+        if let Ok(mut env) = ENVELOPE.lock() {
+            if let Some(env) = env.as_mut() {
+                let _ = env.output.write_fmt(args);
+                return;
+            }
+        }
+    }
     let result = if to_stderr {
         std::io::stderr().lock().write_fmt(args)
     } else {
@@ -17,6 +25,53 @@ pub(crate) fn write_stream(to_stderr: bool, args: std::fmt::Arguments<'_>) {
         let code = if e.kind() == std::io::ErrorKind::BrokenPipe { 0 } else { i32::from(EXIT_USAGE) };
         std::process::exit(code);
     }
+}
+
+/// Under `--format json`, a command's diagnostics and what it writes to stdout, held until
+/// it ends and then printed as one JSON document (`{"diagnostics": [...], "output": ...}`),
+/// so a tool reading stdout parses exactly one value. `skillc check`, whose output is its
+/// diagnostics, prints the bare array instead.
+struct Envelope {
+    diagnostics: Vec<diagnostic::Flat>,
+    output: Vec<u8>,
+}
+
+static ENVELOPE: std::sync::Mutex<Option<Envelope>> = std::sync::Mutex::new(None);
+
+/// Adds flattened diagnostics to the envelope; false when there is none (print them).
+fn envelope_diagnostics(flat: &mut Vec<diagnostic::Flat>) -> bool {
+    match ENVELOPE.lock() {
+        Ok(mut env) => match env.as_mut() {
+            Some(env) => {
+                env.diagnostics.append(flat);
+                true
+            }
+            None => false,
+        },
+        Err(_) => false,
+    }
+}
+
+/// Runs `f` inside an envelope and prints it: the output as JSON when it is one JSON value
+/// (`link --emit json`), as a string otherwise (a table, a RAPID module), `null` when empty.
+fn enveloped(f: impl FnOnce() -> ExitCode) -> ExitCode {
+    if let Ok(mut env) = ENVELOPE.lock() {
+        *env = Some(Envelope { diagnostics: Vec::new(), output: Vec::new() });
+    }
+    let code = f();
+    let Some(env) = ENVELOPE.lock().ok().and_then(|mut e| e.take()) else { return code };
+    let text = String::from_utf8_lossy(&env.output);
+    let output = if text.trim().is_empty() {
+        serde_json::Value::Null
+    } else {
+        serde_json::from_str(&text).unwrap_or_else(|_| serde_json::Value::String(text.into_owned()))
+    };
+    let doc = serde_json::json!({ "diagnostics": env.diagnostics, "output": output });
+    match serde_json::to_string_pretty(&doc) {
+        Ok(s) => write_stream(false, format_args!("{s}\n")),
+        Err(e) => write_stream(true, format_args!("error: cannot serialize the output: {e}\n")),
+    }
+    code
 }
 
 /// `print!` that exits quietly on a closed stdout.
@@ -147,7 +202,23 @@ pub const EXIT_USAGE: u8 = 2;
 /// Runs the command line.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
+    let json = match &cli.command {
+        Command::Compile(a) => a.lib.format,
+        Command::EmitRapid(a) => a.lib.format,
+        Command::Link(a) => a.lib.format,
+        Command::Plot(a) => a.lib.format,
+        Command::Run(a) => a.lib.format,
+        Command::Report(a) => a.run.lib.format,
+        _ => Format::Human,
+    } == Format::Json;
+    if json {
+        return enveloped(move || dispatch(cli.command));
+    }
+    dispatch(cli.command)
+}
+
+fn dispatch(command: Command) -> ExitCode {
+    match command {
         Command::Check(a) => check::run(&a),
         Command::Compile(a) => compile::run(&a),
         Command::Explain(a) => explain::run(&a),
@@ -243,6 +314,7 @@ pub fn report(lib: &Library, diags: &[Diag], format: Format) -> (usize, usize) {
                 errln!("{}", summary(errors, warnings));
             }
         }
+        Format::Json if envelope_diagnostics(&mut flat) => {}
         Format::Json => match serde_json::to_string_pretty(&flat) {
             Ok(s) => outln!("{s}"),
             Err(e) => errln!("error: cannot serialize diagnostics: {e}"),
@@ -300,10 +372,12 @@ pub fn report_file(diags: &[&dyn Diagnostic], file: &str, text: &str, format: Fo
         }
         Format::Json => {
             let index = diagnostic::LineIndex::new(text);
-            let flat: Vec<_> = diags.iter().map(|d| diagnostic::flatten_indexed(*d, file, text, &index)).collect();
-            match serde_json::to_string_pretty(&flat) {
-                Ok(s) => outln!("{s}"),
-                Err(e) => errln!("error: cannot serialize diagnostics: {e}"),
+            let mut flat: Vec<_> = diags.iter().map(|d| diagnostic::flatten_indexed(*d, file, text, &index)).collect();
+            if !envelope_diagnostics(&mut flat) {
+                match serde_json::to_string_pretty(&flat) {
+                    Ok(s) => outln!("{s}"),
+                    Err(e) => errln!("error: cannot serialize diagnostics: {e}"),
+                }
             }
         }
     }

@@ -211,3 +211,42 @@ fn closed_stdout_exits_quietly() {
     assert!(err.is_empty(), "unexpected stderr: {err}");
     assert_eq!(out.status.code(), Some(0));
 }
+
+/// Under `--format json`, stdout holds exactly one JSON document whatever the command:
+/// `check` the diagnostics array, the plan commands `{"diagnostics": [...], "output": ...}`.
+#[test]
+fn json_format_writes_one_document_per_invocation() {
+    let plan = "examples/plc_io_module/plan.xml";
+    let bad = "tests/fixtures/fuzz/plan_link_emit/attribute_past_column_65535.xml";
+    let docs = |o: &Output| -> Vec<serde_json::Value> {
+        serde_json::Deserializer::from_slice(&o.stdout).into_iter::<serde_json::Value>().collect::<Result<_, _>>().expect("JSON on stdout")
+    };
+    for (args, output_kind, diagnostics) in [
+        (vec!["link", plan], "string", false),
+        (vec!["link", plan, "--emit", "json"], "object", false),
+        (vec!["emit-rapid", plan], "string", false),
+        (vec!["link", bad], "null", true),
+        (vec!["emit-rapid", bad], "null", true),
+    ] {
+        let mut a = args.clone();
+        a.extend(["--format", "json"]);
+        let o = skillc(&a);
+        let d = docs(&o);
+        assert_eq!(d.len(), 1, "{args:?}: {} documents", d.len());
+        let output = &d[0]["output"];
+        let kind = match output {
+            serde_json::Value::String(_) => "string",
+            serde_json::Value::Object(_) => "object",
+            serde_json::Value::Null => "null",
+            _ => "other",
+        };
+        assert_eq!(kind, output_kind, "{args:?}");
+        let diags = d[0]["diagnostics"].as_array().expect("a diagnostics array");
+        assert_eq!(!diags.is_empty(), diagnostics, "{args:?}: {diags:?}");
+        assert_eq!(o.status.success(), !diagnostics, "{args:?}");
+    }
+    let o = skillc(&["emit-rapid", plan, "--format", "json"]);
+    assert!(docs(&o)[0]["output"].as_str().is_some_and(|m| m.starts_with("MODULE ")), "the module is the output");
+    let o = skillc(&["check", "--format", "json", "stdlib_skills/insert.skill"]);
+    assert!(docs(&o).len() == 1 && docs(&o)[0].is_array());
+}
