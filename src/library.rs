@@ -70,6 +70,38 @@ pub enum FrontendError {
     #[error(transparent)]
     #[diagnostic(transparent)]
     Check(CheckError),
+    /// A checker diagnostic that follows from a syntax error in the same skill.
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Consequence(Box<Consequence>),
+}
+
+/// A checker diagnostic of a skill in which an item was skipped for a syntax error: the net
+/// the checker saw lacks that item, so what it finds is most likely a consequence. Only the
+/// first such diagnostic per skill is kept, pointing back at the syntax error.
+#[derive(Debug, Clone, Error)]
+#[error("{inner} (probably a consequence of the syntax error above)")]
+pub struct Consequence {
+    /// The checker's diagnostic.
+    pub inner: CheckError,
+    /// The syntax error's primary span.
+    pub root: crate::span::Span,
+}
+
+impl Diagnostic for Consequence {
+    fn code<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        self.inner.code()
+    }
+    fn severity(&self) -> Option<miette::Severity> {
+        self.inner.severity()
+    }
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        Some(Box::new("fix the syntax error first: the item it skipped is missing from the net checked here, and further follow-on diagnostics are not shown"))
+    }
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        let root = miette::LabeledSpan::new_with_span(Some("the syntax error".into()), self.root);
+        Some(Box::new(self.inner.labels().into_iter().flatten().chain(std::iter::once(root))))
+    }
 }
 
 /// A diagnostic and the source its spans point into.
@@ -123,6 +155,16 @@ impl Compiled {
     }
 
     fn check_sources(&self, sources: &[SourceId], options: &crate::check::Options) -> Vec<Diag> {
+        // Syntax errors by source: a skill containing one was checked without the item it
+        // skipped.
+        let mut roots: HashMap<SourceId, Vec<crate::span::Span>> = HashMap::new();
+        for d in &self.diagnostics {
+            if let FrontendError::Parse(e) = &d.error {
+                if let Some(l) = e.labels().and_then(|mut l| l.next()) {
+                    roots.entry(d.source).or_default().push(crate::span::Span::new(l.offset(), l.offset() + l.len()));
+                }
+            }
+        }
         let mut out = Vec::new();
         let mut seen = std::collections::HashSet::new();
         let chosen = self.skills.iter().filter(|s| sources.contains(&s.source));
@@ -131,7 +173,18 @@ impl Compiled {
             chosen.partition(|s| s.template.as_ref().is_some_and(|t| !t.is_composite()));
         for s in prims.into_iter().chain(comps) {
             let Some(t) = &s.template else { continue };
-            for (part, e) in crate::check::check_skill_by_part_with(t, options) {
+            let root = roots.get(&s.source).and_then(|r| r.iter().find(|r| r.start >= t.span.start && r.start < t.span.end)).copied();
+            let mut found = crate::check::check_skill_by_part_with(t, options);
+            if let Some(root) = root {
+                found.truncate(1);
+                if let Some((part, e)) = found.pop() {
+                    if part.is_none_or(|i| t.parts.get(i).is_some_and(|p| p.skill == t.name)) || !t.is_composite() {
+                        out.push(Diag { source: s.source, error: FrontendError::Consequence(Box::new(Consequence { inner: e, root })) });
+                    }
+                }
+                continue;
+            }
+            for (part, e) in found {
                 let source = part
                     .and_then(|i| t.parts.get(i))
                     .and_then(|p| self.skills.iter().find(|k| k.name == p.skill))

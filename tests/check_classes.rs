@@ -108,3 +108,31 @@ fn guards_that_hold_when_their_motion_starts() {
     let neg_zero = stdlib_insert.replace("param f_crit_success: force = 0.8 N", "param f_crit_success: force = -0 N");
     assert!(has(&codes(&neg_zero), "skillc::check::guard_holds_on_entry"), "{:?}", codes(&neg_zero));
 }
+
+/// Root cause first: a net item skipped for a syntax error leaves the checker a net without
+/// it; of the chain of findings that follows, only the first is kept, after the syntax
+/// error and marked as its consequence.
+#[test]
+fn follow_on_diagnostics_of_a_syntax_error_are_cut_to_one() {
+    let stdlib_insert = include_str!("../stdlib_skills/insert.skill").replace("skill Insert", "skill Insert2");
+    for broken in [
+        stdlib_insert.replace("TS3:  ok -> release", "TS3:  ok release"),
+        stdlib_insert.replace("when z = approach.initial and F = approach.initial  max retries", "when  max retries"),
+    ] {
+        let mut lib = Library::with_stdlib();
+        let id = lib.add_source("author.skill", broken.as_bytes());
+        let compiled = lib.compile();
+        let mut diags: Vec<_> = compiled.diagnostics.iter().filter(|d| d.source == id).cloned().collect();
+        diags.extend(compiled.check(&[id]));
+        let kinds: Vec<&str> = diags
+            .iter()
+            .map(|d| match &d.error {
+                skillc::library::FrontendError::Parse(_) => "parse",
+                skillc::library::FrontendError::Consequence(_) => "consequence",
+                _ => "other",
+            })
+            .collect();
+        assert_eq!(kinds, ["parse", "consequence"], "{diags:#?}");
+        assert!(diags[1].error.to_string().contains("probably a consequence of the syntax error above"));
+    }
+}

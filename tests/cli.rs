@@ -57,9 +57,12 @@ fn errors_exit_one_and_name_the_file() {
     assert!(err.contains("skillc::parse::unknown_keyword"), "{err}");
     assert!(err.contains("t.skill:2:3"), "{err}");
     assert!(err.contains("did you mean `param`?"), "{err}");
-    // The skill has no net either: the checker adds missing initial, complete and goal.
+    // The skill has no net either: of what the checker finds (no initial, complete or goal
+    // state), only the first is shown, marked as a consequence of the syntax error.
     assert!(err.contains("skillc::check::missing_initial"), "{err}");
-    assert!(err.contains("4 errors"), "{err}");
+    assert!(err.replace("\n  │ ", " ").contains("probably a consequence of the syntax error above"), "{err}");
+    assert!(!err.contains("skillc::check::missing_goal"), "{err}");
+    assert!(err.contains("2 errors"), "{err}");
 }
 
 #[test]

@@ -79,7 +79,8 @@ fn huge_and_deep_inputs_finish() {
     // It parses and lowers; the checker reports the missing initial, complete and goal states.
     assert_eq!(front_end(long_line.as_bytes()), 3);
     let many = "skill A { parm x }\n".repeat(2_000);
-    // One bad item per skill, every skill after the first is a duplicate, and the checker
-    // finds no initial, complete or goal state in each.
-    assert_eq!(front_end(many.as_bytes()), 2 * 2_000 - 1 + 3 * 2_000);
+    // One bad item per skill, every skill after the first is a duplicate, and of the
+    // checker's findings in each (no initial, complete or goal state) the first is kept as a
+    // consequence of the bad item.
+    assert_eq!(front_end(many.as_bytes()), 2 * 2_000 - 1 + 2_000);
 }
