@@ -40,6 +40,26 @@ pub struct Skill {
     pub span: Span,
 }
 
+/// What a lint item does with the checker's warnings it names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum LintLevel {
+    /// `allow(...)`: the warnings are not reported.
+    Allow,
+    /// `deny(...)`: the warnings are reported as errors.
+    Deny,
+}
+
+impl LintLevel {
+    /// The keyword.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            LintLevel::Allow => "allow",
+            LintLevel::Deny => "deny",
+        }
+    }
+}
+
 /// One item of a skill body.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Item {
@@ -51,6 +71,8 @@ pub enum Item {
     Activities { names: Vec<Word>, span: Span },
     /// `requires tools(...) sensors(...)`; each list is None when not given.
     Requires { tools: Option<Vec<Word>>, sensors: Option<Vec<Word>>, span: Span },
+    /// `allow(CODE, ...)` or `deny(CODE, ...)`.
+    Lint { level: LintLevel, codes: Vec<Word>, span: Span },
     /// `param NAME: TYPE = QUANTITY "label"`.
     Param(ParamDecl),
     /// `input target(1), f_jam`.
@@ -73,6 +95,7 @@ impl Item {
             Item::Description(s) => s.span,
             Item::Activities { span, .. }
             | Item::Requires { span, .. }
+            | Item::Lint { span, .. }
             | Item::Input { span, .. }
             | Item::Trajectory { span, .. }
             | Item::Net { span, .. } => *span,
@@ -89,6 +112,7 @@ impl Item {
             Item::Description(_) => "description",
             Item::Activities { .. } => "activities",
             Item::Requires { .. } => "requires",
+            Item::Lint { level, .. } => level.keyword(),
             Item::Param(_) => "param",
             Item::Input { .. } => "input",
             Item::Trajectory { .. } => "trajectory",

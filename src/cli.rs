@@ -182,6 +182,66 @@ pub struct LibraryArgs {
     /// Diagnostic output format.
     #[arg(long, value_enum, default_value_t = Format::Human)]
     pub format: Format,
+    /// Do not report this checker warning (`CODE` or `skillc::check::CODE`; repeatable).
+    #[arg(long = "allow", value_name = "CODE")]
+    pub allow: Vec<String>,
+    /// Report this checker warning as an error; `warnings` for all of them (repeatable).
+    #[arg(long = "deny", value_name = "CODE|warnings")]
+    pub deny: Vec<String>,
+}
+
+/// The command line's `--allow` and `--deny`, as full codes.
+#[derive(Debug, Default)]
+struct CliLints {
+    allow: Vec<String>,
+    deny: Vec<String>,
+    deny_warnings: bool,
+}
+
+static CLI_LINTS: std::sync::OnceLock<CliLints> = std::sync::OnceLock::new();
+
+/// Reads `--allow` and `--deny`; an unknown code is a usage error.
+fn set_cli_lints(args: &LibraryArgs) -> Result<(), String> {
+    let full = |c: &str| -> Result<String, String> {
+        let code = if c.contains("::") { c.to_string() } else { format!("skillc::check::{c}") };
+        if skillc::check::EXPLANATIONS.iter().any(|(k, _)| *k == code) {
+            Ok(code)
+        } else {
+            Err(format!("`{c}` is not a checker diagnostic code (`skillc explain --list` lists them)"))
+        }
+    };
+    let mut lints = CliLints::default();
+    for c in &args.allow {
+        lints.allow.push(full(c)?);
+    }
+    for c in &args.deny {
+        if c == "warnings" {
+            lints.deny_warnings = true;
+        } else {
+            lints.deny.push(full(c)?);
+        }
+    }
+    let _ = CLI_LINTS.set(lints);
+    Ok(())
+}
+
+/// The command line's lints applied to one diagnostic: an allowed warning dropped, a denied
+/// one made an error.
+fn apply_cli_lints(d: &Diag) -> Option<Diag> {
+    let Some(l) = CLI_LINTS.get() else { return Some(d.clone()) };
+    if diagnostic::is_error(&d.error) {
+        return Some(d.clone());
+    }
+    let code = d.error.code().map(|c| c.to_string()).unwrap_or_default();
+    if l.allow.contains(&code) {
+        return None;
+    }
+    if l.deny_warnings || l.deny.contains(&code) {
+        let by = if l.deny.contains(&code) { format!("`--deny {code}`") } else { "`--deny warnings`".to_string() };
+        let error = skillc::library::FrontendError::Denied(Box::new(skillc::library::Denied { inner: Box::new(d.error.clone()), by }));
+        return Some(Diag { source: d.source, error });
+    }
+    Some(d.clone())
 }
 
 /// Options shared by the commands that link a plan: the cell to link against and the
@@ -202,6 +262,22 @@ pub const EXIT_USAGE: u8 = 2;
 /// Runs the command line.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    let lib_args = match &cli.command {
+        Command::Check(a) => Some(&a.lib),
+        Command::Compile(a) => Some(&a.lib),
+        Command::EmitRapid(a) => Some(&a.lib),
+        Command::Link(a) => Some(&a.lib),
+        Command::Plot(a) => Some(&a.lib),
+        Command::Run(a) => Some(&a.lib),
+        Command::Report(a) => Some(&a.run.lib),
+        _ => None,
+    };
+    if let Some(a) = lib_args {
+        if let Err(msg) = set_cli_lints(a) {
+            write_stream(true, format_args!("error: {msg}\n"));
+            return ExitCode::from(EXIT_USAGE);
+        }
+    }
     let json = match &cli.command {
         Command::Compile(a) => a.lib.format,
         Command::EmitRapid(a) => a.lib.format,
@@ -286,7 +362,8 @@ pub fn report(lib: &Library, diags: &[Diag], format: Format) -> (usize, usize) {
     // One line index per source: flattening each diagnostic from the text's start would be
     // quadratic in a file with many of them.
     let mut indexes: std::collections::HashMap<SourceId, diagnostic::LineIndex> = std::collections::HashMap::new();
-    for d in diags {
+    let linted: Vec<Diag> = diags.iter().filter_map(apply_cli_lints).collect();
+    for d in &linted {
         let Some(src) = lib.source(d.source) else { continue };
         if diagnostic::is_error(&d.error) {
             errors += 1;

@@ -459,6 +459,10 @@ impl<'s> Printer<'s> {
                 }
                 self.line(span, &t)
             }
+            Item::Lint { level, codes, .. } => {
+                let t = format!("{}({})", level.keyword(), join(codes.iter().map(|w| w.text.as_str()), ", "));
+                self.line(span, &t)
+            }
             Item::Param(p) => {
                 let mut t = format!("param {}", p.name.text);
                 if let Some(ty) = &p.ty {

@@ -51,6 +51,18 @@ pub struct Metadata {
     pub tools: Vec<Spanned<String>>,
     /// Sensors the skill needs (e.g. `force`, `position`).
     pub sensors: Vec<Spanned<String>>,
+    /// `allow(...)` and `deny(...)` of the checker's warnings, full codes, in file order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lints: Vec<Lint>,
+}
+
+/// One code of an `allow(...)` or `deny(...)` item.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Lint {
+    /// Allow or deny.
+    pub level: crate::ast::LintLevel,
+    /// The full code (`skillc::check::unused_param`), spanned as written.
+    pub code: Spanned<String>,
 }
 
 /// A value with the span it was written at.

@@ -70,10 +70,58 @@ pub enum FrontendError {
     #[error(transparent)]
     #[diagnostic(transparent)]
     Check(CheckError),
+    /// A checker warning made an error by `deny(...)` or `--deny`.
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Denied(Box<Denied>),
     /// A checker diagnostic that follows from a syntax error in the same skill.
     #[error(transparent)]
     #[diagnostic(transparent)]
     Consequence(Box<Consequence>),
+}
+
+/// A warning reported as an error: `deny(CODE)` in the skill, or `--deny` on the command
+/// line.
+#[derive(Debug, Clone, Error)]
+#[error("{inner}")]
+pub struct Denied {
+    /// The warning.
+    pub inner: Box<FrontendError>,
+    /// Where it was denied (`deny(CODE)` in the skill, or the command line).
+    pub by: String,
+}
+
+impl Diagnostic for Denied {
+    fn code<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        self.inner.code()
+    }
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(miette::Severity::Error)
+    }
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        let inner = self.inner.help().map(|h| format!("{h}; ")).unwrap_or_default();
+        Some(Box::new(format!("{inner}an error here: denied by {}", self.by)))
+    }
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        self.inner.labels()
+    }
+}
+
+/// What the lints of a skill make of a checker diagnostic: dropped (allowed warning), an
+/// error (denied warning), or unchanged. The last lint naming the code wins.
+fn apply_lints(lints: &[crate::ir::Lint], e: FrontendError) -> Option<FrontendError> {
+    if crate::diagnostic::is_error(&e) {
+        return Some(e);
+    }
+    let code = e.code().map(|c| c.to_string()).unwrap_or_default();
+    match lints.iter().rev().find(|l| l.code.value == code).map(|l| l.level) {
+        Some(ast::LintLevel::Allow) => None,
+        Some(ast::LintLevel::Deny) => {
+            let by = format!("`deny({})` in the skill", code.strip_prefix("skillc::check::").unwrap_or(&code));
+            Some(FrontendError::Denied(Box::new(Denied { inner: Box::new(e), by })))
+        }
+        None => Some(e),
+    }
 }
 
 /// A checker diagnostic of a skill in which an item was skipped for a syntax error: the net
@@ -185,14 +233,16 @@ impl Compiled {
                 continue;
             }
             for (part, e) in found {
-                let source = part
-                    .and_then(|i| t.parts.get(i))
-                    .and_then(|p| self.skills.iter().find(|k| k.name == p.skill))
-                    .map_or(s.source, |k| k.source);
+                let owner = part.and_then(|i| t.parts.get(i)).and_then(|p| self.skills.iter().find(|k| k.name == p.skill));
+                let source = owner.map_or(s.source, |k| k.source);
+                // A part's diagnostics follow the part skill's own lints.
+                let lints = owner.and_then(|k| k.template.as_ref()).map_or(&t.meta.lints, |k| &k.meta.lints);
                 let at = e.labels().and_then(|mut l| l.next()).map(|l| (l.offset(), l.len()));
                 let code = e.code().map(|c| c.to_string());
                 if seen.insert((source, code, at)) {
-                    out.push(Diag { source, error: FrontendError::Check(e) });
+                    if let Some(error) = apply_lints(lints, FrontendError::Check(e)) {
+                        out.push(Diag { source, error });
+                    }
                 }
             }
         }

@@ -233,6 +233,7 @@ struct MetaItems<'a> {
     input: Option<(&'a Vec<ast::InputItem>, Span)>,
     tools: Option<Vec<&'a ast::Word>>,
     sensors: Option<Vec<&'a ast::Word>>,
+    lints: Vec<crate::ir::Lint>,
 }
 
 fn meta_items<'a>(skill: &'a ast::Skill, errors: &mut Vec<LowerError>) -> MetaItems<'a> {
@@ -252,10 +253,29 @@ fn meta_items<'a>(skill: &'a ast::Skill, errors: &mut Vec<LowerError>) -> MetaIt
                     m.sensors.get_or_insert_with(Vec::new).extend(s.iter());
                 }
             }
+            ast::Item::Lint { level, codes, .. } => {
+                for w in codes {
+                    match lint_code(&w.text) {
+                        Some(code) => m.lints.push(crate::ir::Lint { level: *level, code: Spanned { value: code, span: w.span } }),
+                        None => {
+                            let known: Vec<&str> = crate::check::EXPLANATIONS.iter().filter_map(|(c, _)| c.strip_prefix("skillc::check::")).collect();
+                            let short = w.text.strip_prefix("skillc::check::").unwrap_or(&w.text);
+                            errors.push(LowerError::UnknownLintCode { name: w.text.clone(), hint: hint_for(short, &known, ""), location: w.span });
+                        }
+                    }
+                }
+            }
             _ => {}
         }
     }
     m
+}
+
+/// The full code of a checker diagnostic named in `allow(...)` or `deny(...)`: with or
+/// without its `skillc::check::` prefix.
+fn lint_code(name: &str) -> Option<String> {
+    let full = if name.contains("::") { name.to_string() } else { format!("skillc::check::{name}") };
+    crate::check::EXPLANATIONS.iter().any(|(c, _)| *c == full).then_some(full)
 }
 
 fn spanned_word(w: &ast::Word) -> Spanned<String> {
@@ -381,6 +401,7 @@ fn lower_primitive(skill: &ast::Skill, file: &str) -> Lowered {
         activities: m.activities.map(|(a, _)| a.iter().map(spanned_word).collect()).unwrap_or_default(),
         tools: dedup(m.tools.unwrap_or_default().into_iter().map(spanned_word)),
         sensors: dedup(m.sensors.unwrap_or_default().into_iter().map(spanned_word)),
+        lints: m.lints,
     };
     let template = SkillTemplate {
         name: skill.name.text.clone(),
@@ -1084,6 +1105,7 @@ fn lower_composite(
         activities,
         tools: dedup(tools),
         sensors: dedup(sensors),
+        lints: m.lints,
     };
     let template = SkillTemplate {
         name: skill.name.text.clone(),

@@ -32,8 +32,8 @@ pub const EXPLANATIONS: &[(&str, &str)] = error::EXPLANATIONS;
 
 /// The keywords that start an item of a skill body.
 pub const BODY_KEYWORDS: &[&str] = &[
-    "category", "description", "activities", "requires", "param", "input", "trajectory", "map",
-    "net", "rule",
+    "category", "description", "activities", "requires", "allow", "deny", "param", "input",
+    "trajectory", "map", "net", "rule",
 ];
 
 /// The reserved words of the grammar (`keyword` in grammar/skill.pest): not usable as names.
@@ -872,6 +872,15 @@ impl<'s> Driver<'s> {
                     .collect(),
                 span,
             },
+            Rule::lint => {
+                let mut inner = pair.into_inner();
+                let level = match inner.next()?.as_rule() {
+                    Rule::k_deny => ast::LintLevel::Deny,
+                    _ => ast::LintLevel::Allow,
+                };
+                let codes = inner.filter(|x| x.as_rule() == Rule::lint_code).map(|x| word(&x, base)).collect();
+                ast::Item::Lint { level, codes, span }
+            }
             Rule::r2_rule => {
                 let mut name = None;
                 let mut body = None;
@@ -1118,6 +1127,8 @@ fn describe(r: Rule) -> Option<&'static str> {
         Rule::description | Rule::k_description => "`description`",
         Rule::activities | Rule::k_activities => "`activities`",
         Rule::requires | Rule::k_requires => "`requires`",
+        Rule::lint | Rule::k_allow | Rule::k_deny => "`allow(...)` or `deny(...)`",
+        Rule::lint_code => "a diagnostic code",
         Rule::tools | Rule::k_tools => "`tools`",
         Rule::sensors | Rule::k_sensors => "`sensors`",
         Rule::param_decl | Rule::k_param => "`param`",

@@ -136,3 +136,49 @@ fn follow_on_diagnostics_of_a_syntax_error_are_cut_to_one() {
         assert!(diags[1].error.to_string().contains("probably a consequence of the syntax error above"));
     }
 }
+
+fn diags_of(text: &str) -> Vec<skillc::library::Diag> {
+    let mut lib = Library::with_stdlib();
+    let id = lib.add_source("author.skill", text.as_bytes());
+    let compiled = lib.compile();
+    let mut out: Vec<_> = compiled.diagnostics.iter().filter(|d| d.source == id).cloned().collect();
+    out.extend(compiled.check(&[id]));
+    out
+}
+
+/// `allow(...)` and `deny(...)` in a skill: the warnings named are silenced or made errors,
+/// other diagnostics are untouched, unknown codes are refused with a suggestion.
+#[test]
+fn lints_in_the_skill_silence_or_deny_warnings() {
+    // The fixture's `retries` is unused once the bound is a literal: one warning.
+    let warned = clean().replace("max retries", "max 3");
+    let unused = |d: &[skillc::library::Diag]| d.iter().filter(|d| miette::Diagnostic::code(&d.error).is_some_and(|c| c.to_string() == "skillc::check::unused_param")).count();
+    let d = diags_of(&warned);
+    assert_eq!(unused(&d), 1);
+    assert!(d.iter().all(|d| !skillc::diagnostic::is_error(&d.error)), "only the warning");
+    let with = |lint: &str| warned.replace("  activities Insert\n", &format!("  activities Insert\n  {lint}\n"));
+    for allow in ["allow(unused_param)", "allow(skillc::check::unused_param)", "allow(unused_node, unused_param)"] {
+        assert_eq!(unused(&diags_of(&with(allow))), 0, "{allow}");
+    }
+    let denied = diags_of(&with("deny(unused_param)"));
+    assert_eq!(unused(&denied), 1);
+    let e = denied.iter().find(|d| matches!(d.error, skillc::library::FrontendError::Denied(_))).expect("denied");
+    assert!(skillc::diagnostic::is_error(&e.error));
+    // The last lint naming a code wins.
+    assert_eq!(unused(&diags_of(&with("deny(unused_param)\n  allow(unused_param)"))), 0);
+    // Errors cannot be allowed.
+    let bad_bound = clean().replace("max retries", "max 1000").replace("  activities Insert\n", "  activities Insert\n  allow(retry_bound_too_high)\n");
+    assert!(has(&codes(&bad_bound), "skillc::check::retry_bound_too_high"));
+    // Unknown codes.
+    let c = diags_of(&with("allow(unused_parm)"));
+    let e = c.iter().find(|d| miette::Diagnostic::code(&d.error).is_some_and(|c| c.to_string() == "skillc::lower::unknown_lint_code")).expect("refused");
+    assert!(miette::Diagnostic::help(&e.error).is_some_and(|h| h.to_string().contains("did you mean `unused_param`")));
+    // `allow` and `deny` stay usable as names.
+    let named = warned.replace("back_off", "allow").replace("jammed", "deny");
+    assert!(diags_of(&named).iter().all(|d| !skillc::diagnostic::is_error(&d.error)), "{:?}", codes(&named));
+    // The formatter keeps lint items, and they compile the same.
+    let src = with("allow(unused_node, unused_param)");
+    let formatted = skillc::fmt::format(&src).expect("formats");
+    assert!(formatted.contains("allow(unused_node, unused_param)"), "{formatted}");
+    assert_eq!(unused(&diags_of(&formatted)), 0);
+}

@@ -253,3 +253,28 @@ fn json_format_writes_one_document_per_invocation() {
     let o = skillc(&["check", "--format", "json", "stdlib_skills/insert.skill"]);
     assert!(docs(&o).len() == 1 && docs(&o)[0].is_array());
 }
+
+/// `--allow CODE` silences a warning, `--deny warnings` and `--deny CODE` make warnings
+/// errors (exit 1), an unknown code is a usage error (exit 2).
+#[test]
+fn allow_and_deny_on_the_command_line() {
+    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/check/invalid_retry_bound.skill"))
+        .expect("fixture")
+        .replace("/*@*/max f_jam", "max 3");
+    let (_d, p) = temp_skill(src.as_bytes());
+    let p = p.to_str().expect("utf-8 path");
+    let o = skillc(&["check", p]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("1 warning"));
+    let o = skillc(&["check", p, "--allow", "unused_param"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    for deny in ["warnings", "unused_param", "skillc::check::unused_param"] {
+        let o = skillc(&["check", p, "--deny", deny]);
+        assert_eq!(o.status.code(), Some(1), "--deny {deny}");
+        assert!(stderr(&o).contains("1 error") && stderr(&o).contains("denied by `--deny"), "{}", stderr(&o));
+    }
+    let o = skillc(&["check", p, "--allow", "unused_parm"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`unused_parm` is not a checker diagnostic code"));
+}

@@ -108,6 +108,7 @@ fn skill(name: &str, activities: &str, tools: &[&str], sensors: &[&str], parts: 
             activities: activities.split_whitespace().map(spanned).collect(),
             tools: tools.iter().map(|t| spanned(t)).collect(),
             sensors: sensors.iter().map(|t| spanned(t)).collect(),
+            lints: vec![],
         },
         parts,
         input_mask: vec![],

@@ -202,7 +202,7 @@ fn skill(s: &ast::Skill, out: &mut Vec<Occ>) {
                     RuleBody::Condition(c) => cond(out, c),
                 }
             }
-            Item::Category(_) | Item::Description(_) | Item::Activities { .. } | Item::Requires { .. } => {}
+            Item::Category(_) | Item::Description(_) | Item::Activities { .. } | Item::Requires { .. } | Item::Lint { .. } => {}
         }
     }
 }
