@@ -77,8 +77,11 @@ pub fn check_skill_by_part_with(skill: &SkillTemplate, options: &Options) -> Vec
         }
         // In a composite, the part-level rules that point at the skill's own name point into
         // the composite's file.
+        // So do the diagnostics placed at a composite's override of a part's parameter.
+        let overrides: Vec<crate::span::Span> = part.params.iter().filter_map(|p| p.overridden).collect();
         let on_name = |e: &CheckError| {
             matches!(e, CheckError::MissingInitial { .. } | CheckError::MissingComplete { .. } | CheckError::MissingGoal { .. })
+                || miette::Diagnostic::labels(e).and_then(|mut l| l.next()).is_some_and(|l| overrides.iter().any(|o| o.start == l.offset() && o.end == l.offset() + l.len()))
         };
         all.extend(out.into_iter().map(|e| (if on_name(&e) && skill.is_composite() { None } else { Some(i) }, e)));
     }

@@ -108,6 +108,10 @@ pub struct Param {
     pub label: Option<String>,
     /// Span of the declaration.
     pub span: Span,
+    /// In a composite: the override that set the default (`param Part.name = ...`), in the
+    /// composite's file. Diagnostics about the default point there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub overridden: Option<Span>,
 }
 
 /// One entry of the input mask.

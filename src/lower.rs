@@ -476,6 +476,7 @@ impl Prim<'_> {
             default,
             label: d.label.as_ref().map(|l| l.value.clone()),
             span: d.span,
+            overridden: None,
         });
     }
 
@@ -1346,6 +1347,7 @@ fn override_param(d: &ast::ParamDecl, parts: &mut [Part], errors: &mut Vec<Lower
     for (pi, qi) in hits {
         let p = &mut parts[pi].params[qi];
         p.default = Some(v);
+        p.overridden = Some(d.span);
         if let Some(l) = &d.label {
             p.label = Some(l.value.clone());
         }

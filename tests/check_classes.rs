@@ -182,3 +182,24 @@ fn lints_in_the_skill_silence_or_deny_warnings() {
     assert!(formatted.contains("allow(unused_node, unused_param)"), "{formatted}");
     assert_eq!(unused(&diags_of(&formatted)), 0);
 }
+
+/// A composite's override that breaks a part's rule is reported at the override, in the
+/// user's file, with the part named.
+#[test]
+fn errors_from_an_override_point_at_the_override() {
+    for (value, code) in [("0", "skillc::check::invalid_retry_bound"), ("5000", "skillc::check::retry_bound_too_high")] {
+        let src = format!("skill MyPI = PickUp + Transfer + Insert {{\n  category assembly\n  param Insert.retries = {value}\n}}\n");
+        let d = diags_of(&src);
+        let e = d.iter().find(|d| miette::Diagnostic::code(&d.error).is_some_and(|c| c.to_string() == code)).unwrap_or_else(|| panic!("{code}: {d:#?}"));
+        let mut lib = Library::with_stdlib();
+        let id = lib.add_source("author.skill", src.as_bytes());
+        assert_eq!(e.source, id, "in the user's file");
+        let at = miette::Diagnostic::labels(&e.error).and_then(|mut l| l.next()).map(|l| l.offset());
+        assert_eq!(at, src.find("param Insert.retries"), "at the override");
+        assert!(e.error.to_string().contains("`Insert.retries`"), "{}", e.error);
+    }
+    let src = "skill MyPI = PickUp + Transfer + Insert {\n  category assembly\n  param Insert.f_free = 0 N\n}\n";
+    let d = diags_of(src);
+    let e = d.iter().find(|d| miette::Diagnostic::code(&d.error).is_some_and(|c| c.to_string() == "skillc::check::non_positive_tolerance")).expect("the zero band");
+    assert_eq!(miette::Diagnostic::labels(&e.error).and_then(|mut l| l.next()).map(|l| l.offset()), src.find("param Insert.f_free"));
+}

@@ -149,14 +149,19 @@ fn retry_bounds(cx: &Cx, out: &mut Vec<CheckError>) {
                         Some(p) => match p.default {
                             None => Some(format!("`{}` has no default", p.name)),
                             Some(d) if !positive_whole(d) => {
-                                Some(format!("`{}` defaults to {d}, not a positive whole number", p.name))
+                                Some(format!("`{}{}` defaults to {d}, not a positive whole number", cx.prefix(), p.name))
                             }
                             Some(_) => None,
                         },
                     },
                 };
+                // A default set by a composite's override is reported at the override.
+                let at = match &b.value {
+                    Value::Param { param, .. } => cx.part.params.get(*param).and_then(|p| p.overridden).unwrap_or(b.span),
+                    Value::Literal { .. } => b.span,
+                };
                 if let Some(reason) = reason {
-                    out.push(CheckError::InvalidRetryBound { reason, location: b.span });
+                    out.push(CheckError::InvalidRetryBound { reason, location: at });
                     continue;
                 }
                 let value = match &b.value {
@@ -166,10 +171,10 @@ fn retry_bounds(cx: &Cx, out: &mut Vec<CheckError>) {
                 let ceiling = cx.options.max_retries;
                 if let Some(v) = value.filter(|v| *v > f64::from(ceiling)) {
                     let what = match &b.value {
-                        Value::Param { param, .. } => format!("`{}` defaults to {v}", cx.part.params.get(*param).map_or("?", |p| p.name.as_str())),
+                        Value::Param { param, .. } => format!("`{}{}` defaults to {v}", cx.prefix(), cx.part.params.get(*param).map_or("?", |p| p.name.as_str())),
                         Value::Literal { .. } => format!("{v}"),
                     };
-                    out.push(CheckError::RetryBoundTooHigh { bound: what, ceiling, location: b.span });
+                    out.push(CheckError::RetryBoundTooHigh { bound: what, ceiling, location: at });
                 }
             }
             (None, false) => {}

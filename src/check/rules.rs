@@ -30,16 +30,21 @@ fn tolerances(cx: &Cx, out: &mut Vec<CheckError>) {
     for rule in &p.r1 {
         for s in [&rule.initial, &rule.final_].into_iter().flatten() {
             for a in &s.tolerance {
-                let (value, what) = match &a.value {
-                    Value::Literal { value, .. } => (Some(*value), format!("{value}")),
+                let (value, what, at) = match &a.value {
+                    Value::Literal { value, .. } => (Some(*value), format!("{value}"), a.span),
                     Value::Param { param, .. } => match p.params.get(*param) {
-                        Some(q) => (q.default, format!("`{}` (default {})", q.name, q.default.map_or("none".to_string(), |d| d.to_string()))),
-                        None => (None, String::new()),
+                        Some(q) => (
+                            q.default,
+                            format!("`{}{}` (default {})", cx.prefix(), q.name, q.default.map_or("none".to_string(), |d| d.to_string())),
+                            // A default set by a composite's override is reported there.
+                            q.overridden.unwrap_or(a.span),
+                        ),
+                        None => (None, String::new(), a.span),
                     },
                 };
                 // NaN fails `> 0` too.
                 if value.is_some_and(|v| !(v > 0.0)) {
-                    out.push(CheckError::NonPositiveTolerance { dims: a.dims.names(), value: what, location: a.span });
+                    out.push(CheckError::NonPositiveTolerance { dims: a.dims.names(), value: what, location: at });
                 }
             }
         }

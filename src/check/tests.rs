@@ -40,7 +40,7 @@ impl B {
 
     fn param(&mut self, name: &str, quantity: Quantity, default: Option<f64>) -> ParamId {
         let span = self.span();
-        self.part.params.push(Param { name: name.into(), quantity, default, label: None, span });
+        self.part.params.push(Param { name: name.into(), quantity, default, label: None, span, overridden: None });
         self.part.params.len() - 1
     }
 

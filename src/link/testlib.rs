@@ -93,7 +93,7 @@ fn r22(transition: TransitionId, node: NodeId, side: Side, conditions: Vec<Condi
 }
 
 fn p(name: &str, quantity: Quantity, default: Option<f64>) -> Param {
-    Param { name: name.into(), quantity, default, label: None, span: sp() }
+    Param { name: name.into(), quantity, default, label: None, span: sp(), overridden: None }
 }
 
 fn skill(name: &str, activities: &str, tools: &[&str], sensors: &[&str], parts: Vec<Part>) -> SkillTemplate {
