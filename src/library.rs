@@ -222,13 +222,14 @@ impl Compiled {
         for s in prims.into_iter().chain(comps) {
             let Some(t) = &s.template else { continue };
             let root = roots.get(&s.source).and_then(|r| r.iter().find(|r| r.start >= t.span.start && r.start < t.span.end)).copied();
-            let mut found = crate::check::check_skill_by_part_with(t, options);
+            let found = crate::check::check_skill_by_part_with(t, options);
             if let Some(root) = root {
-                found.truncate(1);
-                if let Some((part, e)) = found.pop() {
-                    if part.is_none_or(|i| t.parts.get(i).is_some_and(|p| p.skill == t.name)) || !t.is_composite() {
-                        out.push(Diag { source: s.source, error: FrontendError::Consequence(Box::new(Consequence { inner: e, root })) });
-                    }
+                // The first finding the skill's lints keep.
+                let first = found.into_iter().find(|(part, e)| {
+                    (part.is_none() || !t.is_composite()) && apply_lints(&t.meta.lints, FrontendError::Check(e.clone())).is_some()
+                });
+                if let Some((_, e)) = first {
+                    out.push(Diag { source: s.source, error: FrontendError::Consequence(Box::new(Consequence { inner: e, root })) });
                 }
                 continue;
             }

@@ -828,6 +828,13 @@ impl Prim<'_> {
     }
 
     fn state(&mut self, s: &ast::StateDecl) {
+        // `ok release` (a transition without its `->`) reads as a declaration of `release`
+        // with kind `ok`: when the kind is no kind but a state's name, say so instead of
+        // reporting `release` declared twice.
+        if lookup(STATE_KINDS, &s.kind.text).is_none() && self.index.states.contains_key(&s.kind.text) {
+            self.errors.push(LowerError::MissingArrow { from: s.kind.text.clone(), to: s.name.text.clone(), location: s.span });
+            return;
+        }
         if let Some(first) = self.index.states.get(&s.name.text).and_then(|&i| self.states.get(i)) {
             self.errors.push(LowerError::DuplicateState { name: s.name.text.clone(), location: s.name.span, first: first.name_span });
             return;

@@ -291,6 +291,8 @@ struct Driver<'s> {
     /// Try each skill in one parse before walking it item by item (off only in tests that
     /// compare the two).
     fast: bool,
+    /// How many unclosed blocks were searched for a misclosed inner block.
+    misclosed_searches: usize,
 }
 
 /// Serializes the parses that turn on pest's error detail: the switch is process-wide, and
@@ -311,7 +313,7 @@ impl<'s> Driver<'s> {
     /// same text as the fast path reads it.
     fn from_scan(src: &'s str, fast_src: &'s str, scan: Scan, errors: Vec<ParseError>) -> Self {
         let lexical = errors.iter().map(|e| e.span().start).collect();
-        Driver { src, fast_src, scan, errors, lexical, fast: true }
+        Driver { src, fast_src, scan, errors, lexical, fast: true, misclosed_searches: 0 }
     }
 
     fn bytes(&self) -> &'s [u8] {
@@ -634,10 +636,32 @@ impl<'s> Driver<'s> {
             _ => {
                 let until = next_skill.unwrap_or(n);
                 let what = if until == n { "the end of the file".to_string() } else { "the next `skill`".to_string() };
-                self.errors.push(ParseError::UnclosedBrace { until: what, location: Span::new(open, open + 1) });
+                let (inner, closer) = self.misclosed_inner(open, until).unzip();
+                self.errors.push(ParseError::UnclosedBrace { until: what, location: Span::new(open, open + 1), inner, closer });
                 (until, until)
             }
         }
+    }
+
+    /// For a block opened at `open` and never closed: the first block nested in it (before
+    /// `until`) whose `}` is indented less than the line that opened it. That `}` was
+    /// written for an outer block, so the nested block is the one missing its own `}`.
+    /// Looked for in the first few unclosed blocks only (it scans every brace).
+    fn misclosed_inner(&mut self, open: usize, until: usize) -> Option<(Span, Span)> {
+        if self.misclosed_searches >= 8 {
+            return None;
+        }
+        self.misclosed_searches += 1;
+        let indent = |at: usize| {
+            let start = self.src.get(..at).and_then(|t| t.rfind('\n')).map_or(0, |i| i + 1);
+            self.src.get(start..at).map_or(0, |l| l.len() - l.trim_start_matches([' ', '\t']).len())
+        };
+        self.scan
+            .close_of
+            .iter()
+            .filter(|(&o, &c)| o > open && o < until && c < until.max(self.src.len()) && indent(c) < indent(o))
+            .min_by_key(|(&o, _)| o)
+            .map(|(&o, &c)| (Span::new(o, o + 1), Span::new(c, c + 1)))
     }
 
     /// The `}` of a nested block, which must lie within `limit`.
@@ -648,6 +672,8 @@ impl<'s> Driver<'s> {
                 self.errors.push(ParseError::UnclosedBrace {
                     until: "the end of the enclosing block".to_string(),
                     location: Span::new(open, open + 1),
+                    inner: None,
+                    closer: None,
                 });
                 (limit, limit)
             }

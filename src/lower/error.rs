@@ -141,6 +141,18 @@ pub enum LowerError {
         #[label("not a dimension or group")]
         location: Span,
     },
+    /// `A B` in a net where `A` is a state: a transition without its arrow.
+    #[error("`{from} {to}` declares no state: `{from}` is a state, not a state kind")]
+    #[diagnostic(code(skillc::lower::missing_arrow), help("a transition is written `{from} -> {to}`"))]
+    MissingArrow {
+        /// The first word (a state).
+        from: String,
+        /// The second word.
+        to: String,
+        /// The item.
+        #[label("missing `->`?")]
+        location: Span,
+    },
     /// A code in `allow(...)` or `deny(...)` that is no checker diagnostic.
     #[error("`{name}` is not a checker diagnostic code")]
     #[diagnostic(code(skillc::lower::unknown_lint_code), help("{hint}"))]
@@ -553,6 +565,7 @@ pub const EXPLANATIONS: &[(&str, &str)] = &[
     ("skillc::lower::handover_not_success", "A hand-over `A until S` ends part A where its success state S would proceed: the transitions leaving S go to a goal that starts the next part, and the states after S are dropped (A's later states such as opening the gripper and retracting never run). Only a success state (a good result) or the complete state (whose quality criteria lead to the success states, each of which then hands over) can hand over; a failure path always runs to its own goal."),
     ("skillc::lower::handover_on_last_part", "A hand-over `A until S` cuts part A at S so that the next part takes over. On the last part nothing takes over: its release and retract would be dropped and the skill would end with the part still held."),
     ("skillc::lower::activities_mismatch", "A composite's activities are its parts' activities in order, each part driven by its own action of the plan. An `activities` item either renames them one for one (as many entries as the parts have activities) or gives a single activity, which drives every part from one action. Any other count cannot say which action drives which part."),
+    ("skillc::lower::missing_arrow", "In a net, `KIND NAME` declares a state and `FROM -> TO` a transition. A line of two words whose first is a state's name, not a state kind, is a transition whose `->` is missing."),
     ("skillc::lower::unknown_lint_code", "`allow(...)` and `deny(...)` name the checker's diagnostics, as `skillc::check::CODE` or just `CODE` (`skillc explain --list` lists them). Syntax and lowering errors cannot be allowed: the skill has no template without their fix."),
     ("skillc::lower::part_has_errors", "A composite is expanded from its parts' lowered templates. A part with errors has none, so the composite is not built either; the part's own errors say what to fix."),
 ];

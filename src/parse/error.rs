@@ -101,6 +101,13 @@ pub enum ParseError {
         /// The opening brace.
         #[label("this block is never closed")]
         location: Span,
+        /// A nested block whose `}` is indented like the enclosing block's: most likely the
+        /// one that lacks its own `}`.
+        #[label("probably this one: its `}}` ...")]
+        inner: Option<Span>,
+        /// That `}`.
+        #[label("... is indented as if it closed the outer block")]
+        closer: Option<Span>,
     },
 }
 
