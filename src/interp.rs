@@ -36,6 +36,7 @@ pub mod supervise;
 #[cfg(test)]
 mod tests;
 pub mod trace;
+mod waited;
 
 pub use error::{InterpError, EXPLANATIONS};
 pub use supervise::CompiledPart;
@@ -656,7 +657,14 @@ impl<C: Controller> Engine<'_, '_, C> {
                 self.trace.row(&trace_row(now, a, at, &sample, &out, Some(Fired::Error { cause: c })));
             }
             let exhausted = out.exhausted.and_then(|i| cp.transitions.get(i)).map(|t| t.index);
-            self.error_path(a, c, exhausted, now);
+            let waited = match c {
+                Cause::Timeout | Cause::MotionEnded => {
+                    let part = it.program.arms.get(a).and_then(|x| x.skills.get(at.0)).and_then(|s| s.parts.get(at.1));
+                    waited::describe(cp, part, at.2, &sample.state)
+                }
+                _ => String::new(),
+            };
+            self.error_path(a, c, exhausted, waited, now);
             return;
         }
         if self.rows {
@@ -785,7 +793,7 @@ impl<C: Controller> Engine<'_, '_, C> {
     }
 
     /// The error path: stop the arm and enter the failure state, or end the skill.
-    fn error_path(&mut self, a: usize, cause: Cause, exhausted: Option<usize>, now: f64) {
+    fn error_path(&mut self, a: usize, cause: Cause, exhausted: Option<usize>, waited: String, now: f64) {
         let it = self.it;
         let Some(act) = self.arms.get(a).and_then(|x| x.active.as_ref()) else { return };
         let (skill_i, part_i, state_i) = (act.skill, act.part, act.state);
@@ -804,16 +812,24 @@ impl<C: Controller> Engine<'_, '_, C> {
             label = format!("{label} ({})", part.map_or("", |p| p.skill.as_str()));
         }
         let state = name(state_i);
-        let loc = Span::default();
+        // The plan action the state's part carries out (a composite's parts follow its
+        // actions in order; an inserted transfer has none).
+        let loc = it
+            .program
+            .arms
+            .get(a)
+            .and_then(|x| x.skills.get(skill_i))
+            .and_then(|s| s.actions.get(part_i).or(s.actions.first()))
+            .map_or_else(Span::default, |ac| ac.span);
         let err = match cause {
-            Cause::Timeout => InterpError::StateTimeout { skill: label, state, budget: act.budget, time: now, recovery, location: loc },
+            Cause::Timeout => InterpError::StateTimeout { skill: label, state, budget: act.budget, time: now, recovery, waited: waited_for(&waited), location: loc },
             Cause::MotionEnded => {
                 let outcome = match act.motion_end.map(|x| x.1) {
                     Some(MotionOutcome::Collision) => "collision",
                     Some(MotionOutcome::ProtectiveStop) => "protective stop",
                     _ => "goal reached",
                 };
-                InterpError::MotionEnded { skill: label, state, outcome: outcome.into(), time: now, recovery, location: loc }
+                InterpError::MotionEnded { skill: label, state, outcome: outcome.into(), time: now, recovery, waited: waited_for(&waited), location: loc }
             }
             Cause::RetryBound => {
                 let t = exhausted.and_then(|i| part.and_then(|p| p.net.transitions.get(i)));
@@ -920,5 +936,14 @@ impl<C: Controller> Engine<'_, '_, C> {
             RunOutcome::Success
         };
         RunReport { skills, total_time: self.ctl.time(), cycles, errors: self.errors, outcome }
+    }
+}
+
+/// The ` It waited for ...` sentence of a run-time diagnostic, empty when there was nothing.
+fn waited_for(waited: &str) -> String {
+    if waited.is_empty() {
+        String::new()
+    } else {
+        format!(". It waited for {waited}")
     }
 }

@@ -205,7 +205,7 @@ fn next_number<'l>(numbers: &mut HashMap<(&'l str, bool), u32>, template: &'l st
 }
 
 fn action_info(a: &Action) -> ActionInfo {
-    ActionInfo { name: a.name.clone(), activity: a.activity.clone(), path: a.path.clone(), speed: a.speed, mec_unit: a.mec_unit.clone(), manual: a.manual }
+    ActionInfo { name: a.name.clone(), activity: a.activity.clone(), path: a.path.clone(), speed: a.speed, mec_unit: a.mec_unit.clone(), manual: a.manual, span: a.span }
 }
 
 #[allow(clippy::too_many_arguments)]

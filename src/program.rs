@@ -160,6 +160,10 @@ pub struct ActionInfo {
     pub mec_unit: String,
     /// True when the action was parametrized manually.
     pub manual: bool,
+    /// The action element's span (its start tag) in the plan text, for run-time
+    /// diagnostics.
+    #[serde(default)]
+    pub span: crate::span::Span,
 }
 
 /// Where a parameter value came from.

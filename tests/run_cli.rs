@@ -68,6 +68,22 @@ fn a_timeout_exits_1_with_the_report() {
     assert_eq!(code, 1, "{err}");
     assert!(out.contains("PickUp 1 / arm 2: error"), "{out}");
     assert!(err.contains("skillc::interp::state_timeout") && err.contains("`grasp`"), "{err}");
+    // The diagnostic points at the plan action whose skill timed out, not at 1:1.
+    assert!(!err.contains("plan.xml:1:1"), "{err}");
+}
+
+#[test]
+fn run_time_diagnostics_name_the_action_and_what_was_waited_for() {
+    // Nothing to grasp in tray 3: Insert 3's descent reaches its target without contact.
+    let (code, _, err) = skillc(&["run", PLAN, "--fault", "missing_part:PCB3"]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("skillc::interp::motion_ended"), "{err}");
+    let plan = std::fs::read_to_string(PLAN).expect("the plan");
+    let line = plan.lines().position(|l| l.contains("<Action name=\"Insert PCB3 into housing\"")).expect("the action") + 1;
+    assert!(err.contains(&format!("plan.xml:{line}:7")), "the action's line {line}: {err}");
+    let flat = err.replace("\n  │ ", " ");
+    assert!(flat.contains("It waited for T12 [any of Fx > 1.000 N (is "), "{err}");
+    assert!(flat.contains("T1C [Fy >= 0.800 N (is "), "{err}");
 }
 
 const CALIBRATION_PLAN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/calibration/plan.xml");

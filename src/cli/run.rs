@@ -320,11 +320,13 @@ pub fn run(args: &Args) -> ExitCode {
     }
     let mut sink = Sink { keep: args.trace.is_some(), rows: Vec::new() };
     let file = args.plan.display().to_string();
+    // Run-time diagnostics point at the plan action whose skill failed.
+    let plan_text = std::fs::read_to_string(&args.plan).unwrap_or_default();
     let rep = match interp::run(&program, &mut sim, &options, &mut sink) {
         Ok(r) => r,
         Err(errs) => {
             let d: Vec<&dyn Diagnostic> = errs.iter().map(|e| e as &dyn Diagnostic).collect();
-            report_file(&d, &file, "", args.lib.format);
+            report_file(&d, &file, &plan_text, args.lib.format);
             return ExitCode::from(1);
         }
     };
@@ -332,7 +334,7 @@ pub fn run(args: &Args) -> ExitCode {
     out!("{}", rep.table());
     if !rep.errors.is_empty() {
         let d: Vec<&dyn Diagnostic> = rep.errors.iter().map(|e| e as &dyn Diagnostic).collect();
-        report_file(&d, &file, "", args.lib.format);
+        report_file(&d, &file, &plan_text, args.lib.format);
     }
     if let Some(path) = &args.trace {
         let csv = trace::to_csv(&program, &sink.rows);

@@ -40,7 +40,7 @@ pub enum InterpError {
         location: Span,
     },
     /// A state stayed active longer than its time budget.
-    #[error("{skill}: state `{state}` exceeded its time budget of {budget:.2} s at t = {time:.3} s; {recovery}")]
+    #[error("{skill}: state `{state}` exceeded its time budget of {budget:.2} s at t = {time:.3} s; {recovery}{waited}")]
     #[diagnostic(
         code(skillc::interp::state_timeout),
         help("no transition out of the state became true; check its guards against the trace (`--trace`), or the targets and tolerances of the plan")
@@ -56,12 +56,14 @@ pub enum InterpError {
         time: f64,
         /// What the interpreter did.
         recovery: String,
-        /// Not located.
-        #[label("here")]
+        /// The conditioned exits with thresholds and measured values (`. It waited for ...`).
+        waited: String,
+        /// The plan action carried out (empty for an inserted transfer).
+        #[label("the action whose skill timed out")]
         location: Span,
     },
     /// The motion of a state ended and no transition fired.
-    #[error("{skill}: the motion of state `{state}` ended ({outcome}) without any transition firing, at t = {time:.3} s; {recovery}")]
+    #[error("{skill}: the motion of state `{state}` ended ({outcome}) without any transition firing, at t = {time:.3} s; {recovery}{waited}")]
     #[diagnostic(
         code(skillc::interp::motion_ended),
         help("the motion reached its goal (or was stopped) before an exit condition held: the target may lie short of the contact, or the part may be missing")
@@ -77,8 +79,10 @@ pub enum InterpError {
         time: f64,
         /// What the interpreter did.
         recovery: String,
-        /// Not located.
-        #[label("here")]
+        /// The conditioned exits with thresholds and measured values (`. It waited for ...`).
+        waited: String,
+        /// The plan action carried out (empty for an inserted transfer).
+        #[label("the action of this skill")]
         location: Span,
     },
     /// A retry transition would fire beyond its bound.
@@ -98,8 +102,8 @@ pub enum InterpError {
         time: f64,
         /// What the interpreter did.
         recovery: String,
-        /// Not located.
-        #[label("here")]
+        /// The plan action carried out (empty for an inserted transfer).
+        #[label("the action of this skill")]
         location: Span,
     },
     /// The force sensor delivered no data for too long while forces were supervised.
@@ -119,8 +123,8 @@ pub enum InterpError {
         time: f64,
         /// What the interpreter did.
         recovery: String,
-        /// Not located.
-        #[label("here")]
+        /// The plan action carried out (empty for an inserted transfer).
+        #[label("the action of this skill")]
         location: Span,
     },
     /// The run used up its cycle budget.

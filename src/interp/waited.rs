@@ -1,0 +1,70 @@
+//! What a state was waiting for when it timed out or its motion ended: each conditioned
+//! exit with its thresholds and the values measured in the last cycle, for the run-time
+//! diagnostics (only built on that error path, never in the supervision loop).
+
+use std::fmt::Write as _;
+
+use super::supervise::CompiledPart;
+use crate::dims::{Dim, NDIMS};
+use crate::ir::{Event, Quantifier};
+use crate::program::ParametrizedPart;
+
+/// At most this many exits and thresholds per exit are listed.
+const MAX_EXITS: usize = 4;
+const MAX_THRESHOLDS: usize = 6;
+
+/// `T12 [any of Fx > 1.000 N (is 0.450), ...]; T1C [Fy >= 0.800 N (is 0.186)]`, or
+/// an empty string when the state has no conditioned exit.
+pub fn describe(cp: &CompiledPart, part: Option<&ParametrizedPart>, state: usize, cur: &[f64; NDIMS]) -> String {
+    let Some(st) = cp.states.get(state) else { return String::new() };
+    let exits = cp.transitions.get(st.start as usize..st.end as usize).unwrap_or(&[]);
+    let mut out = String::new();
+    for t in exits.iter().filter(|t| t.event == Event::Condition).take(MAX_EXITS) {
+        let name = part
+            .and_then(|p| p.net.transitions.get(t.index))
+            .map(|x| x.label.clone().unwrap_or_else(|| {
+                let s = |i: usize| p_state(part, i);
+                format!("{} -> {}", s(x.from), s(x.to))
+            }))
+            .unwrap_or_else(|| format!("#{}", t.index));
+        if !out.is_empty() {
+            out.push_str("; ");
+        }
+        let _ = write!(out, "{name} [");
+        let conds = cp.conditions.get(t.start as usize..t.end as usize).unwrap_or(&[]);
+        for (ci, c) in conds.iter().enumerate() {
+            if ci > 0 {
+                out.push_str(" and ");
+            }
+            let ths = cp.thresholds.get(c.start as usize..c.end as usize).unwrap_or(&[]);
+            if ths.len() > 1 {
+                out.push_str(match c.quantifier {
+                    Quantifier::All => "all of ",
+                    Quantifier::Any => "any of ",
+                });
+            }
+            for (k, th) in ths.iter().take(MAX_THRESHOLDS).enumerate() {
+                if k > 0 {
+                    out.push_str(", ");
+                }
+                let d = Dim::ALL.get(th.dim).copied().unwrap_or(Dim::X);
+                let unit = d.quantity().unit();
+                let measured = cur.get(th.dim).copied().unwrap_or(f64::NAN);
+                let _ = write!(out, "{} {} {:.3} {unit}", d.name(), c.op.symbol(), th.value);
+                if c.op.uses_tolerance() {
+                    let _ = write!(out, " ± {:.3}", th.tolerance);
+                }
+                let _ = write!(out, " (is {measured:.3})");
+            }
+            if ths.len() > MAX_THRESHOLDS {
+                out.push_str(", ...");
+            }
+        }
+        out.push(']');
+    }
+    out
+}
+
+fn p_state(part: Option<&ParametrizedPart>, i: usize) -> String {
+    part.and_then(|p| p.net.states.get(i)).map_or_else(|| format!("#{i}"), |s| s.name.clone())
+}
