@@ -226,3 +226,31 @@ fn goals_set_the_result_main_sees() {
     assert!(!t.contains("WHILE"));
     assert!(t.lines().any(|l| l.trim().starts_with("FOR n_step FROM 1 TO ")));
 }
+
+/// Emission diagnostics point into the plan: every skill instance of the linked example
+/// carries the span of the plan action it carries out (inserted transfers none).
+#[test]
+fn skill_instances_carry_their_plan_action_spans() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/plc_io_module/plan.xml")).expect("the example");
+    let plan = skillc::plan::read(&text).expect("reads");
+    let cell = skillc::cell::Cell::default_dual_arm();
+    let templates: Vec<_> = skillc::library::Library::with_stdlib().compile().skills.into_iter().filter_map(|s| s.template).collect();
+    let program = skillc::link::link(&plan, &cell, &templates, &skillc::link::LinkOptions::default()).program.expect("links");
+    let model = skillc::rapid::adapt::from_program(&program, &cell, &skillc::rapid::adapt::Setup::default());
+    let mut located = 0;
+    for arm in &model.arms {
+        for step in &arm.steps {
+            if let skillc::rapid::model::Step::Skill(inst) = step {
+                if inst.actions.iter().any(|a| a == "inserted transfer") {
+                    assert_eq!(inst.span, skillc::span::Span::default());
+                    continue;
+                }
+                let tag = text.get(inst.span.start..inst.span.end).expect("a span in the plan");
+                assert!(tag.starts_with("<Action"), "{tag}");
+                assert!(inst.actions.iter().any(|a| tag.contains(&format!("name=\"{a}\""))), "{tag} is none of {:?}", inst.actions);
+                located += 1;
+            }
+        }
+    }
+    assert!(located >= 20, "{located} instances located");
+}

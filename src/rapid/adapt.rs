@@ -150,7 +150,8 @@ fn instances(program: &Program, s: &ParametrizedSkill) -> Vec<SkillInstance> {
                 nodes,
                 states: part.net.states.iter().map(|st| state(st, action)).collect(),
                 transitions,
-                span: Span::default(),
+                // Emission diagnostics point at the plan action the instance carries out.
+                span: s.actions.get(action).map_or_else(Span::default, |a| a.span),
             }
         })
         .collect()
