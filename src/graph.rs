@@ -114,6 +114,7 @@ pub fn kind_name(k: TransitionKind) -> &'static str {
         TransitionKind::Retry => "retry",
         TransitionKind::Completion => "completion",
         TransitionKind::Quality => "quality",
+        TransitionKind::Failure => "failure",
         TransitionKind::Plain => "plain",
     }
 }

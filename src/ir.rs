@@ -406,6 +406,10 @@ pub enum TransitionKind {
     Completion,
     /// Quality criterion: leaves the complete state.
     Quality,
+    /// Failure exit: an outcome the author marks as a failure (a search that found
+    /// nothing, a contact that never came), from a motion or tool state straight into a
+    /// failure state.
+    Failure,
     /// A transition without a kind keyword.
     Plain,
 }

@@ -146,6 +146,7 @@ const TRANSITION_KINDS: &[(&str, TransitionKind)] = &[
     ("interrupt", TransitionKind::Interrupt),
     ("retry", TransitionKind::Retry),
     ("completion", TransitionKind::Completion),
+    ("failure", TransitionKind::Failure),
     ("quality", TransitionKind::Quality),
 ];
 

@@ -203,3 +203,23 @@ fn errors_from_an_override_point_at_the_override() {
     let e = d.iter().find(|d| miette::Diagnostic::code(&d.error).is_some_and(|c| c.to_string() == "skillc::check::non_positive_tolerance")).expect("the zero band");
     assert_eq!(miette::Diagnostic::labels(&e.error).and_then(|mut l| l.next()).map(|l| l.offset()), src.find("param Insert.f_free"));
 }
+
+/// `failure` exits: from a motion or tool state into a failure state; from the complete
+/// state the quality criteria decide.
+#[test]
+fn failure_exits_lead_from_motions_to_failure_states() {
+    let probe = include_str!("../docs/language.md");
+    let start = probe.find("skill Probe").expect("the example");
+    let end = start + probe[start..].find("```").expect("its end");
+    let probe = &probe[start..end];
+    assert!(codes(probe).is_empty(), "{:?}", codes(probe));
+    // Into a success state.
+    let into_success = probe.replace("failure search -> not_found", "failure search -> touched");
+    assert!(has(&codes(&into_success), "skillc::check::failure_exit_misplaced"));
+    // From the complete state.
+    let from_complete = probe.replace("quality done -> not_found when Fz <= go.final", "failure done -> not_found when Fz <= go.final");
+    assert!(has(&codes(&from_complete), "skillc::check::failure_exit_misplaced"));
+    // A plain transition into a failure state is still no outcome.
+    let plain = probe.replace("failure search -> not_found", "search -> not_found");
+    assert!(has(&codes(&plain), "skillc::check::outcome_not_from_quality"));
+}

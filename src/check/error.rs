@@ -191,7 +191,7 @@ pub enum CheckError {
     },
     /// A success or failure state entered by a transition that is no quality criterion.
     #[error("{kind} state `{state}` is entered by a transition that is no quality criterion")]
-    #[diagnostic(code(skillc::check::outcome_not_from_quality), help("success and failure states are entered by quality criteria only; mark it `quality` and start it at the complete state"))]
+    #[diagnostic(code(skillc::check::outcome_not_from_quality), help("success and failure states are entered by quality criteria of the complete state; a failure state may also be entered by a `failure` exit from a motion or tool state"))]
     OutcomeNotFromQuality {
         /// `success` or `failure`.
         kind: &'static str,
@@ -342,6 +342,16 @@ pub enum CheckError {
         #[label("initial state")]
         initial: Span,
     },
+    /// A `failure` exit that does not lead from a motion or tool state to a failure state.
+    #[error("failure exit {problem}")]
+    #[diagnostic(code(skillc::check::failure_exit_misplaced), help("a `failure` exit leads from a motion or tool state into a failure state; outcomes of the complete state are quality criteria"))]
+    FailureExitMisplaced {
+        /// What is wrong.
+        problem: String,
+        /// The transition.
+        #[label("here")]
+        location: Span,
+    },
     /// A completion or interrupt that holds when its motion starts.
     #[error("`{transition}` holds as soon as `{state}` is entered: the motion starts at `{node}.initial`, where its guard is already true")]
     #[diagnostic(code(skillc::check::guard_holds_on_entry), help("with the parameter defaults the transition fires in the first cycle and the motion never runs; check the operator and the sign of the threshold"))]
@@ -385,7 +395,7 @@ pub enum CheckError {
     },
     /// A goal reached through no success and no failure state.
     #[error("goal `{state}` is reached through no success or failure state")]
-    #[diagnostic(code(skillc::check::goal_without_outcome), severity(Warning), help("route the path to this goal through a success or failure state, so its result is known"))]
+    #[diagnostic(code(skillc::check::goal_without_outcome), severity(Warning), help("route the path to this goal through a success or failure state (a `failure` exit from a motion or tool state, or a quality criterion of the complete state), so its result is known"))]
     GoalWithoutOutcome {
         /// The goal.
         state: String,
@@ -944,6 +954,13 @@ pub const EXPLANATIONS: &[(&str, &str)] = &[
      "A `constant` dimension keeps its initial value along the node. When the initial and \
       final states copy it from two different targets of the action, the plan gives two \
       independent values, and whenever they differ the node contradicts its own type."),
+    ("skillc::check::failure_exit_misplaced",
+     "Success and failure states are entered by the quality criteria of the complete state \
+      (thesis 7.3.2). A `failure` exit is the other way into a failure state: an outcome \
+      the author marks as a failure while a motion or tool state runs (a search that found \
+      nothing, a contact that never came: `failure search -> not_found when motion \
+      finished`). It must leave a motion or tool state and enter a failure state; from the \
+      complete state, write a quality criterion."),
     ("skillc::check::guard_holds_on_entry",
      "A motion state that drives a node to its final state starts at the node's initial \
       state. If a completion or interrupt leaving the state holds for that initial state, \

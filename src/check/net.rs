@@ -119,6 +119,19 @@ fn multiplicities(cx: &Cx, out: &mut Vec<CheckError>) {
             if !matches!(to, StateKind::Success | StateKind::Failure) {
                 out.push(CheckError::QualityNotIntoOutcome { state: cx.state_name(tr.to), location: tr.to_span });
             }
+        } else if tr.kind == TransitionKind::Failure {
+            // A failure exit ends a motion or tool state in a failure outcome; from the
+            // complete state, the quality criteria decide (thesis 7.3.2).
+            let problem = if !matches!(from, StateKind::Motion | StateKind::Tool) {
+                Some(format!("leaves the {} state `{}`; only motion and tool states have failure exits", from.name(), cx.state_name(tr.from)))
+            } else if to != StateKind::Failure {
+                Some(format!("enters the {} state `{}`, not a failure state", to.name(), cx.state_name(tr.to)))
+            } else {
+                None
+            };
+            if let Some(problem) = problem {
+                out.push(CheckError::FailureExitMisplaced { problem, location: tr.span });
+            }
         } else if matches!(to, StateKind::Success | StateKind::Failure) {
             out.push(CheckError::OutcomeNotFromQuality {
                 kind: to.name(),

@@ -45,6 +45,7 @@ pub fn edge_color(kind: Option<TransitionKind>) -> &'static str {
         Some(TransitionKind::Quality) => "#2e7d32",
         Some(TransitionKind::Completion) => "#6a1b9a",
         Some(TransitionKind::Precondition) => "#455a64",
+        Some(TransitionKind::Failure) => "#ad1457",
         Some(TransitionKind::Plain) => "#000000",
         None => "#9e9e9e",
     }

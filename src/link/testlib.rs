@@ -119,7 +119,7 @@ fn skill(name: &str, activities: &str, tools: &[&str], sensors: &[&str], parts: 
 /// PickUp or Place (Appendix C): descend from target 1 to target 2, grip or release, back up.
 fn gripper_part(name: &str, command: Command, action: usize) -> Part {
     use StateKind::*;
-    use TransitionKind::*;
+    use TransitionKind::{Completion, Plain, Precondition, Quality};
     let trajectory = vec![node("descend", &[("z", NodeType::FiniteChange)]), node("lift", &[("z", NodeType::FiniteChange)])];
     let r1 = vec![
         r1(0, Some(side(target(1), vec![])), Some(side(target(2), vec![]))),
@@ -161,7 +161,7 @@ fn gripper_part(name: &str, command: Command, action: usize) -> Part {
 /// Transfer (Table C.1): one linear move from target 1 to target 2.
 fn transfer_part(action: usize) -> Part {
     use StateKind::*;
-    use TransitionKind::*;
+    use TransitionKind::{Completion, Plain, Precondition, Quality};
     Part {
         skill: "Transfer".into(),
         action,
@@ -195,7 +195,7 @@ fn transfer_part(action: usize) -> Part {
 /// Insert (8.1, Table 8.3), as `stdlib_skills/insert.skill` writes it.
 fn insert_part(action: usize) -> Part {
     use StateKind::*;
-    use TransitionKind::*;
+    use TransitionKind::{Completion, Interrupt, Plain, Precondition, Quality, Retry};
     let params = vec![p("f_contact", Quantity::Force, Some(0.8)), p("f_jam", Quantity::Force, Some(1.0)), p("retries", Quantity::Count, Some(3.0))];
     let trajectory = vec![
         node("approach", &[("z", NodeType::FiniteChange), ("F", NodeType::Zero)]),
@@ -265,7 +265,7 @@ fn insert_part(action: usize) -> Part {
 /// Snapfit (8.2): press down until the latch snaps (a force peak), then back off.
 fn snapfit_part() -> Part {
     use StateKind::*;
-    use TransitionKind::*;
+    use TransitionKind::{Completion, Plain, Precondition, Quality};
     // The thresholds and snap height the example plan sets for snap 3 (thesis 12.1.4).
     let params = vec![
         p("f_snap", Quantity::Force, Some(5.0)),

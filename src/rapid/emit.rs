@@ -1617,6 +1617,7 @@ fn kind_name(k: TransitionKind) -> &'static str {
         TransitionKind::Retry => "retry",
         TransitionKind::Completion => "completion",
         TransitionKind::Quality => "quality",
+        TransitionKind::Failure => "failure exit",
         TransitionKind::Plain => "transition",
     }
 }
