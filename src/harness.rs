@@ -193,49 +193,37 @@ pub fn assert_rapid_limits(module: &str) {
     }
 }
 
-/// The scene reader (TOML): never panics, every diagnostic renders.
-pub fn scene(data: &[u8]) -> Outcome {
+/// A text reader run on the bytes as the CLI reads them: accepted, or every diagnostic
+/// rendered and flattened against the text.
+fn text_reader<T, E: miette::Diagnostic>(data: &[u8], file: &str, read: impl FnOnce(&str) -> Result<T, Vec<E>>) -> Outcome {
     let src = text(data);
     let mut out = Outcome::default();
-    match crate::sim::scene::Scene::parse(&src) {
+    match read(&src) {
         Ok(_) => out.accepted = true,
-        Err(errs) => observe(&mut out, errs.iter().map(|e| e as &dyn miette::Diagnostic), "scene.toml", &src),
+        Err(errs) => observe(&mut out, errs.iter().map(|e| e as &dyn miette::Diagnostic), file, &src),
     }
     out
 }
 
+/// The scene reader (TOML): never panics, every diagnostic renders.
+pub fn scene(data: &[u8]) -> Outcome {
+    text_reader(data, "scene.toml", crate::sim::scene::Scene::parse)
+}
+
 /// The cell reader (JSON): never panics, every diagnostic renders.
 pub fn cell(data: &[u8]) -> Outcome {
-    let src = text(data);
-    let mut out = Outcome::default();
-    match crate::cell::Cell::from_json(&src) {
-        Ok(_) => out.accepted = true,
-        Err(errs) => observe(&mut out, errs.iter().map(|e| e as &dyn miette::Diagnostic), "cell.json", &src),
-    }
-    out
+    text_reader(data, "cell.json", crate::cell::Cell::from_json)
 }
 
 /// The arm-model reader (JSON robot description of a cell's arm): never panics, every
 /// diagnostic renders.
 pub fn arm_model(data: &[u8]) -> Outcome {
-    let src = text(data);
-    let mut out = Outcome::default();
-    match crate::kinematics::ArmModel::from_json(&src) {
-        Ok(_) => out.accepted = true,
-        Err(errs) => observe(&mut out, errs.iter().map(|e| e as &dyn miette::Diagnostic), "arm.json", &src),
-    }
-    out
+    text_reader(data, "arm.json", crate::kinematics::ArmModel::from_json)
 }
 
 /// The trace CSV reader of `skillc plot`: never panics, every diagnostic renders.
 pub fn trace_csv(data: &[u8]) -> Outcome {
-    let src = text(data);
-    let mut out = Outcome::default();
-    match crate::plot::parse_trace(&src) {
-        Ok(_) => out.accepted = true,
-        Err(errs) => observe(&mut out, errs.iter().map(|e| e as &dyn miette::Diagnostic), "trace.csv", &src),
-    }
-    out
+    text_reader(data, "trace.csv", crate::plot::parse_trace)
 }
 
 /// The joint-log CSV reader of `skillc calibrate` and `skillc estimate`: never panics.
@@ -251,9 +239,16 @@ pub fn joint_log(data: &[u8]) -> Outcome {
     out
 }
 
-/// A writer the harness reads after the server is done.
+/// A writer whose bytes can be read after its owner (a language-server session) is done.
 #[derive(Clone, Default)]
-struct Shared(Arc<Mutex<Vec<u8>>>);
+pub struct Shared(pub Arc<Mutex<Vec<u8>>>);
+
+impl Shared {
+    /// Everything written so far.
+    pub fn bytes(&self) -> Vec<u8> {
+        self.0.lock().map(|v| v.clone()).unwrap_or_default()
+    }
+}
 
 impl std::io::Write for Shared {
     fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {

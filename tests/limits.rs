@@ -2,9 +2,6 @@
 //! accepted, one just over it is refused with the limit's diagnostic code (or, for limits
 //! on what skillc writes, shortened to fit).
 
-use std::io::Write;
-use std::sync::{Arc, Mutex};
-
 use skillc::plan::{self, Limits};
 
 /// The codes of the reader's diagnostics on `src` (empty when it reads).
@@ -130,19 +127,7 @@ fn plan_sequence_numbers() {
     assert_plan_limit("sequence number", &with("18446744073709551615"), &with("18446744073709551616"), "skillc::plan::bad_value");
 }
 
-/// A writer the test reads after the server is done.
-#[derive(Clone, Default)]
-struct Shared(Arc<Mutex<Vec<u8>>>);
-
-impl Write for Shared {
-    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-        self.0.lock().unwrap().extend_from_slice(b);
-        Ok(b.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
+use skillc::harness::Shared;
 
 /// The server's output for one message framed with `header` lines before its body, then
 /// `shutdown` and `exit`.
@@ -165,8 +150,7 @@ fn lsp_answers(headers: &[String], body: &[u8]) -> String {
     stream.extend(exit);
     let out = Shared::default();
     skillc::lsp::run(std::io::Cursor::new(stream), out.clone(), skillc::lsp::Options::default()).expect("a clean exit");
-    let bytes = out.0.lock().unwrap().clone();
-    String::from_utf8(bytes).expect("UTF-8 answers")
+    String::from_utf8(out.bytes()).expect("UTF-8 answers")
 }
 
 /// A `documentSymbol` request (id 7) padded with blanks to `size` bytes.

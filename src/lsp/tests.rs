@@ -377,19 +377,7 @@ fn requests_before_initialize_and_after_shutdown_are_refused() {
     assert_eq!(t.join().expect("no panic"), Ok(()));
 }
 
-/// A writer the test can read after the server is done.
-#[derive(Clone, Default)]
-struct Shared(Arc<Mutex<Vec<u8>>>);
-
-impl std::io::Write for Shared {
-    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-        self.0.lock().map_err(|_| std::io::Error::other("poisoned"))?.extend_from_slice(b);
-        Ok(b.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
+use crate::harness::Shared;
 
 #[test]
 fn transport_answers_malformed_messages() {
