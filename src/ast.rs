@@ -71,8 +71,16 @@ pub enum Item {
     Activities { names: Vec<Word>, span: Span },
     /// `requires tools(...) sensors(...)`; each list is None when not given.
     Requires { tools: Option<Vec<Word>>, sensors: Option<Vec<Word>>, span: Span },
-    /// `allow(CODE, ...)` or `deny(CODE, ...)`.
-    Lint { level: LintLevel, codes: Vec<Word>, span: Span },
+    /// `allow(CODE, ...)` or `deny(CODE, ...)`; `file_level` when written outside every
+    /// skill, where it applies to each skill of the file (and is copied into each, before
+    /// the skill's own items, so a skill's own lint wins).
+    Lint {
+        level: LintLevel,
+        codes: Vec<Word>,
+        span: Span,
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        file_level: bool,
+    },
     /// `param NAME: TYPE = QUANTITY "label"`.
     Param(ParamDecl),
     /// `input target(1), f_jam`.

@@ -162,15 +162,36 @@ fn format_file(src: &str, file: &ast::File) -> String {
     let start_of_end = comments.iter().map(|c| (c.span.end, c.span.start)).collect();
     let mut p = Printer { src, comments, next: 0, start_of_end, out: String::new(), depth: 0 };
     let mut prev_end = 0;
-    for (i, skill) in file.skills.iter().enumerate() {
-        if i > 0 {
+    // File-level lints (copied into every skill by the parser), in source order among the
+    // skills.
+    let lints: Vec<&Item> = file.skills.first().map_or(Vec::new(), |s| s.items.iter().filter(|it| matches!(it, Item::Lint { file_level: true, .. })).collect());
+    let mut next_lint = 0;
+    let mut printed = 0;
+    let mut print_lints_before = |p: &mut Printer, prev_end: &mut usize, before: usize, printed: &mut usize| {
+        while let Some(l) = lints.get(next_lint).filter(|l| l.span().start < before) {
+            if *printed > 0 {
+                p.blank_line();
+            }
+            p.leading(*prev_end, l.span().start, false, false);
+            p.item(l);
+            *prev_end = l.span().end;
+            p.trailing(*prev_end);
+            next_lint += 1;
+            *printed += 1;
+        }
+    };
+    for skill in file.skills.iter() {
+        print_lints_before(&mut p, &mut prev_end, skill.span.start, &mut printed);
+        if printed > 0 {
             p.blank_line();
         }
         p.leading(prev_end, skill.span.start, false, false);
         p.skill(skill);
         prev_end = p.trim_end(skill.span);
         p.trailing(prev_end);
+        printed += 1;
     }
+    print_lints_before(&mut p, &mut prev_end, usize::MAX, &mut printed);
     // Comments after the last skill.
     p.leading(prev_end, src.len(), true, true);
     let mut out = p.out;
@@ -426,7 +447,9 @@ impl<'s> Printer<'s> {
             self.out.push_str(&head);
             return;
         }
-        self.block(s.span, &head, &s.items, |p, it| p.item_span(it), |p, it| p.item(it));
+        // File-level lints are copied into every skill; they are printed once, at the top level.
+        let own: Vec<Item> = s.items.iter().filter(|it| !matches!(it, Item::Lint { file_level: true, .. })).cloned().collect();
+        self.block(s.span, &head, &own, |p, it| p.item_span(it), |p, it| p.item(it));
     }
 
     fn item_span(&self, it: &Item) -> Span {

@@ -457,13 +457,26 @@ impl<'s> Driver<'s> {
 
     fn file(&mut self) -> Vec<ast::Skill> {
         let n = self.src.len();
-        let mut skills = Vec::new();
+        let mut skills: Vec<ast::Skill> = Vec::new();
+        let mut file_lints = Vec::new();
         let mut p = self.skip(0, n);
         let mut guard = 0usize;
         while p < n {
             guard += 1;
             if guard > n + 1 {
                 break;
+            }
+            // `allow(...)` / `deny(...)` outside every skill: for the whole file.
+            if self.src[p..].starts_with("allow") || self.src[p..].starts_with("deny") {
+                let end = self.line_end(p, n);
+                if let Ok(pair) = self.try_rule(Rule::body_line, p, end) {
+                    let lint = pair.into_inner().find(|x| x.as_rule() == Rule::lint).and_then(|x| self.body_item(x, p));
+                    if let Some(ast::Item::Lint { level, codes, span, .. }) = lint {
+                        file_lints.push(ast::Item::Lint { level, codes, span, file_level: true });
+                        p = self.skip(end.max(p + 1), n);
+                        continue;
+                    }
+                }
             }
             match self.try_rule(Rule::skill_head, p, n) {
                 Ok(head) => {
@@ -501,6 +514,11 @@ impl<'s> Driver<'s> {
         }
         if skills.is_empty() && self.errors.is_empty() {
             self.errors.push(ParseError::EmptyFile { location: Span::new(0, 0) });
+        }
+        if !file_lints.is_empty() {
+            for s in &mut skills {
+                s.items.splice(0..0, file_lints.iter().cloned());
+            }
         }
         skills
     }
@@ -905,7 +923,7 @@ impl<'s> Driver<'s> {
                     _ => ast::LintLevel::Allow,
                 };
                 let codes = inner.filter(|x| x.as_rule() == Rule::lint_code).map(|x| word(&x, base)).collect();
-                ast::Item::Lint { level, codes, span }
+                ast::Item::Lint { level, codes, span, file_level: false }
             }
             Rule::r2_rule => {
                 let mut name = None;

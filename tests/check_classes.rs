@@ -223,3 +223,26 @@ fn failure_exits_lead_from_motions_to_failure_states() {
     let plain = probe.replace("failure search -> not_found", "search -> not_found");
     assert!(has(&codes(&plain), "skillc::check::outcome_not_from_quality"));
 }
+
+/// `allow(...)` outside every skill applies to each skill of the file; a skill's own lint
+/// wins; the formatter keeps the file-level item once.
+#[test]
+fn file_level_lints_apply_to_every_skill() {
+    let one = clean().replace("max retries", "max 3");
+    let two = one.replace("skill Insert2", "skill Insert3");
+    let unused = |d: &[skillc::library::Diag]| d.iter().filter(|d| miette::Diagnostic::code(&d.error).is_some_and(|c| c.to_string() == "skillc::check::unused_param")).count();
+    let plain = format!("{one}\n{two}");
+    assert_eq!(unused(&diags_of(&plain)), 2);
+    let file = format!("// header\nallow(unused_param)\n\n{one}\n{two}");
+    assert_eq!(unused(&diags_of(&file)), 0);
+    // Written after the skills, it applies to them all the same.
+    assert_eq!(unused(&diags_of(&format!("{one}\n{two}\ndeny(unused_node)\nallow(unused_param)\n"))), 0);
+    let overridden = file.replace("skill Insert3 {\n", "skill Insert3 {\n  deny(unused_param)\n");
+    let d = diags_of(&overridden);
+    assert_eq!(unused(&d), 1);
+    assert!(d.iter().any(|d| matches!(d.error, skillc::library::FrontendError::Denied(_))));
+    let formatted = skillc::fmt::format(&file).expect("formats");
+    assert_eq!(formatted.matches("allow(unused_param)").count(), 1, "{formatted}");
+    assert_eq!(unused(&diags_of(&formatted)), 0);
+    assert_eq!(skillc::fmt::format(&formatted).expect("formats again"), formatted);
+}
