@@ -188,6 +188,16 @@ pub struct LibraryArgs {
     /// Report this checker warning as an error; `warnings` for all of them (repeatable).
     #[arg(long = "deny", value_name = "CODE|warnings")]
     pub deny: Vec<String>,
+    /// The largest retry bound accepted (`max N`, or a count parameter's default).
+    #[arg(long, value_name = "N", default_value_t = skillc::check::DEFAULT_MAX_RETRIES)]
+    pub max_retries: u32,
+}
+
+impl LibraryArgs {
+    /// The checker's settings from the command line.
+    pub fn check_options(&self) -> skillc::check::Options {
+        skillc::check::Options { max_retries: self.max_retries }
+    }
 }
 
 /// The command line's `--allow` and `--deny`, as full codes.
@@ -474,7 +484,7 @@ pub fn templates(args: &LibraryArgs) -> Result<Vec<SkillTemplate>, ExitCode> {
     let (lib, _, dir_ids) = load(args, &[])?;
     let compiled = lib.compile();
     let mut diags = compiled.diagnostics.clone();
-    diags.extend(compiled.check(&dir_ids));
+    diags.extend(compiled.check_with(&dir_ids, &args.check_options()));
     let (errors, _) = report(&lib, &diags, args.format);
     if errors > 0 {
         return Err(ExitCode::from(1));

@@ -278,3 +278,22 @@ fn allow_and_deny_on_the_command_line() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("`unused_parm` is not a checker diagnostic code"));
 }
+
+/// `--max-retries` applies wherever skills are checked: a `--skills` directory with a
+/// bound of 500 stops `link` unless the ceiling is raised.
+#[test]
+fn the_retry_ceiling_applies_to_skill_directories() {
+    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/check/invalid_retry_bound.skill"))
+        .expect("fixture")
+        .replace("/*@*/max f_jam", "max 500")
+        .replace("skill Insert", "skill ManyTries")
+        .replace("  param retries: count = 3         \"Retries after a jam\"\n", "");
+    let (d, _) = temp_skill(src.as_bytes());
+    let dir = d.path().to_str().expect("utf-8 path");
+    let o = skillc(&["link", "examples/plc_io_module/plan.xml", "--skills", dir]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("skillc::check::retry_bound_too_high"), "{}", stderr(&o));
+    // Raised, the skill loads (and, fitting Insert's actions too, needs a preference).
+    let o = skillc(&["link", "examples/plc_io_module/plan.xml", "--skills", dir, "--max-retries", "500", "--prefer", "Insert"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

@@ -14,9 +14,6 @@ pub struct Args {
     /// Library options.
     #[command(flatten)]
     pub lib: LibraryArgs,
-    /// The largest retry bound accepted (`max N`, or a count parameter's default).
-    #[arg(long, value_name = "N", default_value_t = skillc::check::DEFAULT_MAX_RETRIES)]
-    pub max_retries: u32,
 }
 
 /// Runs the command.
@@ -30,7 +27,7 @@ pub fn run(args: &Args) -> ExitCode {
     // tested on its own, and a broken part shows up as an error at the composite using it.
     let mine: Vec<_> = ids.iter().chain(&dir_ids).copied().collect();
     let mut diags: Vec<_> = compiled.diagnostics.iter().filter(|d| mine.contains(&d.source)).cloned().collect();
-    diags.extend(compiled.check_with(&ids, &skillc::check::Options { max_retries: args.max_retries }));
+    diags.extend(compiled.check_with(&ids, &args.lib.check_options()));
     diags.sort_by_key(|d| d.source);
     let (errors, _) = super::report(&lib, &diags, args.lib.format);
     ExitCode::from(u8::from(errors > 0))

@@ -47,7 +47,7 @@ pub fn run(args: &Args) -> ExitCode {
     let mine: Vec<_> = ids.iter().chain(&dir_ids).copied().collect();
     let mut diags: Vec<_> = compiled.diagnostics.iter().filter(|d| mine.contains(&d.source)).cloned().collect();
     if args.emit == Emit::Ir {
-        diags.extend(compiled.check(&ids));
+        diags.extend(compiled.check_with(&ids, &args.lib.check_options()));
     }
     let (errors, _) = super::report(&lib, &diags, args.lib.format);
     if errors > 0 {

@@ -47,7 +47,7 @@ pub struct Args {
 impl Args {
     /// `--format` names the picture format here, so diagnostics are always human-readable.
     fn lib(&self) -> LibraryArgs {
-        LibraryArgs { skills: self.skills.clone(), format: Format::Human, allow: Vec::new(), deny: Vec::new() }
+        LibraryArgs { skills: self.skills.clone(), format: Format::Human, allow: Vec::new(), deny: Vec::new(), max_retries: skillc::check::DEFAULT_MAX_RETRIES }
     }
 }
 
