@@ -213,6 +213,10 @@ impl Compiled {
                 }
             }
         }
+        // Sorted by start, so each skill finds its first syntax error by binary search.
+        for r in roots.values_mut() {
+            r.sort_by_key(|r| r.start);
+        }
         let mut out = Vec::new();
         let mut seen = std::collections::HashSet::new();
         let chosen = self.skills.iter().filter(|s| sources.contains(&s.source));
@@ -221,7 +225,11 @@ impl Compiled {
             chosen.partition(|s| s.template.as_ref().is_some_and(|t| !t.is_composite()));
         for s in prims.into_iter().chain(comps) {
             let Some(t) = &s.template else { continue };
-            let root = roots.get(&s.source).and_then(|r| r.iter().find(|r| r.start >= t.span.start && r.start < t.span.end)).copied();
+            let root = roots
+                .get(&s.source)
+                .and_then(|r| r.get(r.partition_point(|r| r.start < t.span.start)))
+                .filter(|r| r.start < t.span.end)
+                .copied();
             let found = crate::check::check_skill_by_part_with(t, options);
             if let Some(root) = root {
                 // The first finding the skill's lints keep.
