@@ -14,11 +14,13 @@ mod guards;
 mod net;
 mod node_types;
 mod requirements;
+mod roots;
 mod rules;
 #[cfg(test)]
 mod tests;
 
 pub use error::CheckError;
+pub use roots::Consequence;
 
 use crate::ir::{NodeId, Part, SkillTemplate, StateId, StateKind, TemplateState};
 
@@ -75,6 +77,7 @@ pub fn check_skill_by_part_with(skill: &SkillTemplate, options: &Options) -> Vec
         if !skill.is_composite() {
             requirements::check(&cx, &mut out);
         }
+        roots::consolidate(&mut out);
         // In a composite, the part-level rules that point at the skill's own name point into
         // the composite's file.
         // So do the diagnostics placed at a composite's override of a part's parameter.

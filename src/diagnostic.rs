@@ -102,7 +102,7 @@ pub fn flatten_indexed(d: &dyn Diagnostic, file: &str, src: &str, index: &LineIn
 pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
     struct WithSource<'a> {
         inner: &'a dyn Diagnostic,
-        src: NamedSource<String>,
+        src: LineCounted,
         window: &'a Windowed,
     }
     impl std::fmt::Debug for WithSource<'_> {
@@ -151,7 +151,7 @@ pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
     let labels: Vec<miette::LabeledSpan> = d.labels().map(|l| l.collect()).unwrap_or_default();
     let points: Vec<usize> = labels.iter().flat_map(|l| [l.offset(), l.offset() + l.len()]).collect();
     let window = Windowed::new(src, &points);
-    let w = WithSource { inner: d, src: NamedSource::new(file, window.text.clone()), window: &window };
+    let w = WithSource { inner: d, src: LineCounted(NamedSource::new(file, window.text.clone())), window: &window };
     let mut out = String::new();
     let handler = GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
         .with_width(80)
@@ -159,6 +159,37 @@ pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
     // Writing into a String cannot fail.
     let _ = handler.render_report(&mut out, &w);
     out
+}
+
+/// A source whose read spans report how many lines they hold.
+///
+/// miette's graphical handler joins the snippets of two labels when
+/// `left.line() + left.line_count() >= right.line()`, but its `read_span` for text returns as
+/// `line_count` the number of line breaks from the start of the file, so every pair of labels
+/// was joined and a label 15 lines below another showed all the lines between them. With the
+/// count of the lines actually read, labels whose context lines do not touch get their own
+/// snippets and the lines between are left out.
+struct LineCounted(NamedSource<String>);
+
+impl miette::SourceCode for LineCounted {
+    fn read_span<'a>(
+        &'a self,
+        span: &miette::SourceSpan,
+        before: usize,
+        after: usize,
+    ) -> Result<Box<dyn miette::SpanContents<'a> + 'a>, miette::MietteError> {
+        let read = self.0.read_span(span, before, after)?;
+        let data = read.data();
+        let lines = data.iter().filter(|&&b| b == b'\n').count() + usize::from(data.last().is_some_and(|&b| b != b'\n'));
+        Ok(Box::new(miette::MietteSpanContents::new_named(
+            self.0.name().to_string(),
+            data,
+            *read.span(),
+            read.line(),
+            read.column(),
+            lines,
+        )))
+    }
 }
 
 /// Lines longer than this (in bytes) are cut around the labels on them before rendering.
@@ -415,5 +446,51 @@ mod tests {
         assert!(out.len() < 2_000, "{} bytes", out.len());
         // JSON keeps the exact column.
         assert_eq!(flatten(&d, "f", &src).column, 70_001);
+    }
+
+    #[derive(Debug, thiserror::Error, miette::Diagnostic)]
+    #[error("two places")]
+    #[diagnostic(code(test::two))]
+    struct Two {
+        #[label("first")]
+        a: crate::span::Span,
+        #[label("second")]
+        b: crate::span::Span,
+    }
+
+    /// Source of `n` lines `line 1` .. `line n`, and the offset of line `k`'s start.
+    fn numbered(n: usize) -> (String, impl Fn(usize) -> usize) {
+        let src: String = (1..=n).map(|k| format!("line {k}\n")).collect();
+        let starts: Vec<usize> = std::iter::once(0)
+            .chain(src.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
+        (src, move |k| starts[k - 1])
+    }
+
+    #[test]
+    fn lines_between_distant_labels_are_left_out() {
+        let (src, at) = numbered(30);
+        let d = Two { a: crate::span::Span::new(at(3), at(3) + 4), b: crate::span::Span::new(at(20), at(20) + 4) };
+        let out = render(&d, "f", &src);
+        // Each label with one line of context, in its own snippet.
+        for k in [2, 3, 4, 19, 20, 21] {
+            assert!(out.contains(&format!("line {k}\n")), "line {k} missing:\n{out}");
+        }
+        for k in (5..19).chain([1, 22]) {
+            assert!(!out.contains(&format!("line {k}\n")), "line {k} shown:\n{out}");
+        }
+        assert_eq!(out.matches("╭─[f:").count(), 2, "{out}");
+        assert!(out.contains("╭─[f:20:1]"), "{out}");
+    }
+
+    #[test]
+    fn labels_whose_context_touches_share_a_snippet() {
+        let (src, at) = numbered(10);
+        let d = Two { a: crate::span::Span::new(at(3), at(3) + 4), b: crate::span::Span::new(at(5), at(5) + 4) };
+        let out = render(&d, "f", &src);
+        assert_eq!(out.matches("╭─[f:").count(), 1, "{out}");
+        for k in 2..=6 {
+            assert!(out.contains(&format!("line {k}\n")), "line {k} missing:\n{out}");
+        }
     }
 }

@@ -210,6 +210,17 @@ struct Index {
     nodes: HashMap<String, usize>,
     states: HashMap<String, usize>,
     labels: HashMap<String, usize>,
+    /// Unknown names already reported, by kind: the index of their error in `Prim::errors`.
+    /// A name missing from its declarations is one fault, however often it is used.
+    unknown: HashMap<(Unknown, String), usize>,
+}
+
+/// The kinds of names whose unknown uses are reported once per name.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+enum Unknown {
+    Node,
+    State,
+    Param,
 }
 
 /// Keeps the first occurrence of a once-only item and reports the others.
@@ -423,7 +434,20 @@ fn lower_primitive(skill: &ast::Skill, file: &str) -> Lowered {
         input_mask,
         composed_of: Vec::new(),
     };
-    let errors = p.errors;
+    let mut errors = p.errors;
+    // An unknown name is reported at its first use in the text (a net is lowered before
+    // the `input` line that may mention the same name above it), the others as its labels.
+    for e in &mut errors {
+        if let LowerError::UnknownNode { location, also, .. }
+        | LowerError::UnknownState { location, also, .. }
+        | LowerError::UnknownParam { location, also, .. } = e
+        {
+            if let Some(first) = also.iter_mut().min_by_key(|s| s.start).filter(|s| s.start < location.start) {
+                std::mem::swap(first, location);
+            }
+            also.sort_by_key(|s| s.start);
+        }
+    }
     Lowered { template: errors.is_empty().then_some(template), errors }
 }
 
@@ -540,32 +564,56 @@ impl Prim<'_> {
         set
     }
 
+    /// True if `w` names an unknown name already reported; then its span joins that report
+    /// (up to [`error::MAX_ALSO`] of them). Otherwise notes that the error about to be
+    /// pushed is the name's report.
+    fn seen_unknown(&mut self, kind: Unknown, w: &ast::Word) -> bool {
+        let next = self.errors.len();
+        match self.index.unknown.entry((kind, w.text.clone())) {
+            std::collections::hash_map::Entry::Occupied(e) => {
+                if let Some(
+                    LowerError::UnknownNode { also, .. } | LowerError::UnknownState { also, .. } | LowerError::UnknownParam { also, .. },
+                ) = self.errors.get_mut(*e.get())
+                {
+                    if also.len() < error::MAX_ALSO {
+                        also.push(w.span);
+                    }
+                }
+                true
+            }
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(next);
+                false
+            }
+        }
+    }
+
     fn node_id(&mut self, w: &ast::Word) -> Option<usize> {
         let found = self.index.nodes.get(&w.text).copied();
-        if found.is_none() {
+        if found.is_none() && !self.seen_unknown(Unknown::Node, w) {
             let names: Vec<&str> = self.nodes.iter().map(|n| n.name.as_str()).collect();
             let hint = hint_for(&w.text, &names, "the skill declares no trajectory nodes");
-            self.errors.push(LowerError::UnknownNode { name: w.text.clone(), hint, location: w.span });
+            self.errors.push(LowerError::UnknownNode { name: w.text.clone(), hint, location: w.span, also: Vec::new() });
         }
         found
     }
 
     fn state_id(&mut self, w: &ast::Word) -> Option<usize> {
         let found = self.index.states.get(&w.text).copied();
-        if found.is_none() {
+        if found.is_none() && !self.seen_unknown(Unknown::State, w) {
             let names: Vec<&str> = self.states.iter().map(|s| s.name.as_str()).collect();
             let hint = hint_for(&w.text, &names, "the net declares no states");
-            self.errors.push(LowerError::UnknownState { name: w.text.clone(), hint, location: w.span });
+            self.errors.push(LowerError::UnknownState { name: w.text.clone(), hint, location: w.span, also: Vec::new() });
         }
         found
     }
 
     fn param_id(&mut self, w: &ast::Word) -> Option<usize> {
         let found = self.index.params.get(&w.text).copied();
-        if found.is_none() && !self.index.failed_params.contains(&w.text) {
+        if found.is_none() && !self.index.failed_params.contains(&w.text) && !self.seen_unknown(Unknown::Param, w) {
             let names: Vec<&str> = self.params.iter().map(|p| p.name.as_str()).chain(self.failed_params.iter().map(|s| s.as_str())).collect();
             let hint = hint_for(&w.text, &names, "the skill declares no parameters; write a literal with its unit");
-            self.errors.push(LowerError::UnknownParam { name: w.text.clone(), hint, location: w.span });
+            self.errors.push(LowerError::UnknownParam { name: w.text.clone(), hint, location: w.span, also: Vec::new() });
         }
         found
     }
@@ -1319,6 +1367,7 @@ fn find_param(w: &ast::Word, part: &str, param: &str, parts: &[Part], errors: &m
             name: param.to_string(),
             hint: hint_for(param, &names, &format!("`{part}` has no parameters")),
             location: param_span,
+            also: Vec::new(),
         });
     }
     hits

@@ -38,7 +38,8 @@ pub struct StepSummary {
     pub outcome: String,
 }
 
-/// Where a fault showed: an interrupt transition or an error path fired.
+/// Where a fault showed: an interrupt, a failure exit, a quality criterion into a failure
+/// state, or an error path fired.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Caught {
     /// Time, s.
@@ -51,6 +52,9 @@ pub struct Caught {
     pub state: String,
     /// Transition label, `from->to`, or `!cause`.
     pub fired: String,
+    /// What caught it: `interrupt`, `failure exit`, `quality criterion: failure` or
+    /// `error path`.
+    pub how: String,
 }
 
 /// What the report is made of.
@@ -106,20 +110,31 @@ pub fn summarize(program: &Program, trace: &Trace) -> Vec<StepSummary> {
     out
 }
 
-/// Interrupt transitions and error paths in the trace.
+/// Where the trace shows a fault caught: interrupt transitions, failure exits, quality
+/// criteria that classify the result as a failure, and error paths.
 pub fn caught(program: &Program, trace: &Trace) -> Vec<Caught> {
     let mut out = Vec::new();
     for row in trace.rows.iter().filter(|r| !r.fired.is_empty()) {
-        let interrupt = row.fired.starts_with('!')
-            || row.step.checked_sub(1).and_then(|i| program.order.get(i)).and_then(|r| program.skill(*r)).and_then(|s| s.parts.iter().find(|p| p.skill == row.part)).is_some_and(|p| {
-                p.net.transitions.iter().any(|t| {
-                    t.kind == TransitionKind::Interrupt
-                        && (t.label.as_deref() == Some(row.fired.as_str())
-                            || p.net.states.get(t.from).zip(p.net.states.get(t.to)).is_some_and(|(a, b)| format!("{}->{}", a.name, b.name) == row.fired))
-                })
-            });
-        if interrupt {
-            out.push(Caught { time: row.time, step: row.step, skill: row.skill.clone(), state: row.state.clone(), fired: row.fired.clone() });
+        let how = if row.fired.starts_with('!') {
+            Some("error path")
+        } else {
+            let part = row.step.checked_sub(1).and_then(|i| program.order.get(i)).and_then(|r| program.skill(*r)).and_then(|s| s.parts.iter().find(|p| p.skill == row.part));
+            part.and_then(|p| {
+                let t = p.net.transitions.iter().find(|t| {
+                    t.label.as_deref() == Some(row.fired.as_str())
+                        || p.net.states.get(t.from).zip(p.net.states.get(t.to)).is_some_and(|(a, b)| format!("{}->{}", a.name, b.name) == row.fired)
+                })?;
+                let into_failure = p.net.states.get(t.to).is_some_and(|s| s.kind == StateKind::Failure);
+                match t.kind {
+                    TransitionKind::Interrupt => Some("interrupt"),
+                    TransitionKind::Failure => Some("failure exit"),
+                    TransitionKind::Quality if into_failure => Some("quality criterion: failure"),
+                    _ => None,
+                }
+            })
+        };
+        if let Some(how) = how {
+            out.push(Caught { time: row.time, step: row.step, skill: row.skill.clone(), state: row.state.clone(), fired: row.fired.clone(), how: how.to_string() });
         }
     }
     out
@@ -202,11 +217,11 @@ pub fn render(input: &ReportInput<'_>) -> String {
         h.push_str("</ul>\n");
     }
     if caught.is_empty() {
-        h.push_str("<p>No interrupt or error path fired.</p>\n");
+        h.push_str("<p>No interrupt, failure exit, failure quality criterion or error path fired.</p>\n");
     } else {
-        h.push_str("<table id=\"caught\">\n<thead><tr><th>Time [s]</th><th>Step</th><th>Skill</th><th>State</th><th>Caught by</th></tr></thead>\n<tbody>\n");
+        h.push_str("<table id=\"caught\">\n<thead><tr><th>Time [s]</th><th>Step</th><th>Skill</th><th>State</th><th>Caught by</th><th>Transition</th></tr></thead>\n<tbody>\n");
         for c in &caught {
-            let _ = writeln!(h, "<tr><td class=\"num\">{:.3}</td><td class=\"num\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", c.time, c.step, xml_escape(&c.skill), xml_escape(&c.state), xml_escape(&c.fired));
+            let _ = writeln!(h, "<tr><td class=\"num\">{:.3}</td><td class=\"num\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", c.time, c.step, xml_escape(&c.skill), xml_escape(&c.state), xml_escape(&c.how), xml_escape(&c.fired));
         }
         h.push_str("</tbody>\n</table>\n");
     }

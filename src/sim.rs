@@ -421,10 +421,10 @@ impl Simulator {
             let bad = |reason: String| SimError::InvalidFault { spec: f.kind().to_string(), reason, location: Default::default() };
             match f {
                 Fault::TiltedPart { part, .. } | Fault::MissingPart { part } if part_index(part).is_none() => {
-                    errs.push(bad(format!("no part `{part}`{}", scene::did_you_mean(part, &part_names))));
+                    errs.push(bad(format!("no part `{part}`{}", scene::did_you_mean_or_list(part, &part_names))));
                 }
                 Fault::StiffLatch { latch, .. } if !latch_names.contains(&latch.as_str()) => {
-                    errs.push(bad(format!("no latch `{latch}`{}", scene::did_you_mean(latch, &latch_names))));
+                    errs.push(bad(format!("no latch `{latch}`{}", scene::did_you_mean_or_list(latch, &latch_names))));
                 }
                 _ => {}
             }
@@ -435,7 +435,7 @@ impl Simulator {
                     let names: Vec<&str> = units.iter().map(String::as_str).collect();
                     errs.push(SimError::InvalidFault {
                         spec: f.kind().to_string(),
-                        reason: format!("no arm `{u}`{}", scene::did_you_mean(u, &names)),
+                        reason: format!("no arm `{u}`{}", scene::did_you_mean_or_list(u, &names)),
                         location: Default::default(),
                     });
                 }

@@ -70,6 +70,12 @@ fn a_timeout_exits_1_with_the_report() {
     assert!(err.contains("skillc::interp::state_timeout") && err.contains("`grasp`"), "{err}");
     // The diagnostic points at the plan action whose skill timed out, not at 1:1.
     assert!(!err.contains("plan.xml:1:1"), "{err}");
+    let plan = std::fs::read_to_string(PLAN).expect("the plan");
+    let line = plan.lines().position(|l| l.contains("<Action name=\"Pick up housing\"")).expect("the action") + 1;
+    assert!(err.contains(&format!("plan.xml:{line}:")), "the action's line {line}: {err}");
+    // The whole sentence, ending with the exit it waited for: the tool's end, which had not come.
+    let flat = err.replace("\n  │ ", " ");
+    assert!(flat.contains("the arm stopped and the run ends. It waited for grasp -> done [tool finished (the tool had not finished)]"), "{err}");
 }
 
 #[test]
@@ -198,4 +204,45 @@ fn a_target_out_of_reach_ends_the_run_with_a_fault() {
     let (_, rows) = csv_rows(&log);
     assert!(rows > 10, "{rows}");
     assert!(!dir.path().join("far.ROB_L.csv").exists());
+}
+
+/// The stdlib's Insert with a failure exit on its descent, as `InsertChecked`: the motion
+/// ending without contact means nothing was there to insert.
+fn insert_with_failure_exit(dir: &std::path::Path) {
+    let src = include_str!("../stdlib_skills/insert.skill");
+    let completion = "    T1C:  completion descend -> done     when Fy >= bottom.final       priority 2\n";
+    assert!(src.contains(completion), "the stdlib Insert changed");
+    let skill = src.replacen("skill Insert {", "skill InsertChecked {", 1).replacen(
+        completion,
+        &format!("{completion}    T1F:  failure descend -> jammed      when motion finished          priority 3\n"),
+        1,
+    );
+    std::fs::write(dir.join("insert_checked.skill"), skill).expect("write the skill");
+}
+
+#[test]
+fn a_failure_exit_ends_on_the_failure_goal_and_the_report_says_which_exit() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    insert_with_failure_exit(dir.path());
+    let skills = dir.path().display().to_string();
+    let common = ["--skills", &skills, "--prefer", "InsertChecked", "--fault", "missing_part:PCB3", "--force-source", "sensor"];
+    let mut args = vec!["run", PLAN];
+    args.extend(common);
+    let (code, out, err) = skillc(&args);
+    // Not an error (the motion_ended of the stdlib Insert) but the designed failure path.
+    assert_eq!(code, 3, "{out}{err}");
+    assert!(!err.contains("motion_ended"), "{err}");
+    let row = out.lines().find(|l| l.contains("InsertChecked   3")).unwrap_or("");
+    assert!(row.contains("failure (not_inserted)"), "{out}");
+    let report = dir.path().join("r.html");
+    let report_s = report.display().to_string();
+    let mut args = vec!["report", PLAN];
+    args.extend(common);
+    args.extend(["-o", &report_s]);
+    let (code, _, err) = skillc(&args);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(&report).expect("the report");
+    let caught = html.split("<table id=\"caught\">").nth(1).and_then(|t| t.split("</table>").next()).unwrap_or("");
+    assert!(caught.contains("<td>InsertChecked 3</td><td>descend</td><td>failure exit</td><td>T1F</td>"), "{caught}");
+    assert_eq!(caught.matches("<tr><td").count(), 1, "only the failure exit fired: {caught}");
 }

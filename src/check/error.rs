@@ -8,6 +8,11 @@ use crate::span::Span;
 /// A checker diagnostic: an error, or a warning for a suspicious but legal net.
 #[derive(Debug, Clone, Error, Diagnostic)]
 pub enum CheckError {
+    /// A diagnostic that follows from another one of the same part (see [`super::roots`]).
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Consequence(Box<super::Consequence>),
+
     // ------------------------------------------------------------ thesis multiplicities
     /// The net has no initial state.
     #[error("`{part}` has no initial state")]
@@ -220,25 +225,32 @@ pub enum CheckError {
     },
 
     // ------------------------------------------------------------ graph
-    /// A state the initial state cannot reach.
-    #[error("state `{state}` is unreachable from the initial state")]
-    #[diagnostic(code(skillc::check::unreachable_state), help("add a transition into it, or remove it"))]
+    /// States the initial state cannot reach, reported together: one missing transition
+    /// cuts off everything behind it.
+    #[error("{states} unreachable from the initial state")]
+    #[diagnostic(code(skillc::check::unreachable_state), help("add a transition into the first state named, or remove it; the states reached only through it are cut off with it"))]
     UnreachableState {
-        /// The state.
-        state: String,
-        /// Its name.
+        /// The states as a phrase (``state `a` is``, ``states `a`, `b` are``).
+        states: String,
+        /// The first one's name.
         #[label("never entered")]
         location: Span,
+        /// The others' names.
+        #[label(collection, "never entered")]
+        also: Vec<Span>,
     },
-    /// A state from which no goal can be reached.
-    #[error("no goal state can be reached from `{state}`")]
+    /// States from which no goal can be reached, reported together.
+    #[error("no goal state can be reached from {states}")]
     #[diagnostic(code(skillc::check::no_path_to_goal), help("every state needs a path to a goal state, or the skill can hang there"))]
     NoPathToGoal {
-        /// The state.
-        state: String,
-        /// Its name.
+        /// The states as a list (`` `a` ``, `` `a`, `b` ``).
+        states: String,
+        /// The first one's name.
         #[label("dead end")]
         location: Span,
+        /// The others' names.
+        #[label(collection, "dead end")]
+        also: Vec<Span>,
     },
     /// A cycle that passes no bounded retry.
     #[error("cycle through {states} passes no bounded retry transition")]
@@ -573,6 +585,9 @@ pub enum CheckError {
         /// The node.
         #[label("node declared here")]
         declared: Span,
+        /// Further uses of the same dims of the node, reported with this one.
+        #[label(collection, "also used here")]
+        also: Vec<Span>,
     },
     /// A motion-state exit on dims the state's supervising node does not supervise.
     #[error("exit of `{state}` tests {dims}, which its supervising node `{node}` does not supervise")]
@@ -607,6 +622,10 @@ pub enum CheckError {
         /// The node.
         #[label("node declared here")]
         declared: Span,
+        /// Further uses of the same dims of the node (controlled or compared), reported with
+        /// this one.
+        #[label(collection, "also used here")]
+        also: Vec<Span>,
     },
     /// A force control mode on a command that cannot control force.
     #[error("`{state}` force-controls {dims} but its command is not forceMotion")]

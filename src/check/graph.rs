@@ -24,16 +24,51 @@ fn reachability(cx: &Cx, out: &mut Vec<CheckError>) {
     let states = &cx.part.net.states;
     let initials = states_of(cx, StateKind::Initial);
     let goals = states_of(cx, StateKind::Goal);
-    let from_init = reach(&cx.successors(), initials.iter().copied());
+    let succ = cx.successors();
+    let from_init = reach(&succ, initials.iter().copied());
     let to_goal = reach(&cx.predecessors(), goals.iter().copied());
-    for (i, st) in states.iter().enumerate() {
-        // Without an initial state (or goal) that rule already failed; don't flood.
-        if !initials.is_empty() && !from_init[i] {
-            out.push(CheckError::UnreachableState { state: cx.state_name(i), location: st.name_span });
-        } else if !goals.is_empty() && !to_goal[i] {
-            out.push(CheckError::NoPathToGoal { state: cx.state_name(i), location: st.name_span });
-        }
+    // Without an initial state (or goal) that rule already failed; don't flood.
+    let unreachable: Vec<usize> = (0..states.len()).filter(|&i| !initials.is_empty() && !from_init[i]).collect();
+    let mut dead_ends: Vec<usize> =
+        (0..states.len()).filter(|&i| !goals.is_empty() && (initials.is_empty() || from_init[i]) && !to_goal[i]).collect();
+    // The report leads with a state that has no exit at all, if one is among them: there the
+    // transition is missing, the others merely lead to it.
+    if let Some(k) = dead_ends.iter().position(|&i| succ.get(i).is_some_and(Vec::is_empty)) {
+        dead_ends[..=k].rotate_right(1);
     }
+    // A dead end first: the states behind a missing exit are cut off by it.
+    if let Some((&first, rest)) = dead_ends.split_first() {
+        out.push(CheckError::NoPathToGoal {
+            states: state_list(cx, &dead_ends, ("", ""), ("", "")),
+            location: states[first].name_span,
+            also: rest.iter().take(MAX_LISTED_SPANS).map(|&i| states[i].name_span).collect(),
+        });
+    }
+    if let Some((&first, rest)) = unreachable.split_first() {
+        out.push(CheckError::UnreachableState {
+            states: state_list(cx, &unreachable, ("state", "is"), ("states", "are")),
+            location: states[first].name_span,
+            also: rest.iter().take(MAX_LISTED_SPANS).map(|&i| states[i].name_span).collect(),
+        });
+    }
+}
+
+/// States named in a grouped diagnostic's text, and labelled in its snippet, at most.
+const MAX_LISTED_SPANS: usize = 8;
+
+/// `` state `a` is `` or `` states `a`, `b` and 3 more are ``, from the singular and plural
+/// (noun, verb) pairs; empty words are left out.
+fn state_list(cx: &Cx, ids: &[usize], one: (&str, &str), many: (&str, &str)) -> String {
+    let (noun, verb) = if ids.len() == 1 { one } else { many };
+    let mut names: Vec<String> = ids.iter().take(MAX_LISTED_SPANS).map(|&i| format!("`{}`", cx.state_name(i))).collect();
+    if ids.len() > MAX_LISTED_SPANS {
+        names.push(format!("{} more", ids.len() - MAX_LISTED_SPANS));
+    }
+    let list = match names.split_last() {
+        Some((last, init)) if !init.is_empty() => format!("{} and {last}", init.join(", ")),
+        _ => names.join(""),
+    };
+    [noun, list.as_str(), verb].iter().filter(|w| !w.is_empty()).copied().collect::<Vec<_>>().join(" ")
 }
 
 /// Strongly connected components (Kosaraju, iterative so deep nets cannot overflow the stack).

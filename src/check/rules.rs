@@ -292,6 +292,7 @@ fn r21(cx: &Cx, out: &mut Vec<CheckError>) {
                     node: cx.node_name(sup),
                     location: rule.select.span,
                     declared: node.name_span,
+                    also: Vec::new(),
                 });
             }
         }
@@ -359,6 +360,7 @@ fn r22(cx: &Cx, out: &mut Vec<CheckError>) {
                     node: cx.node_name(rule.node),
                     location: c.select.span,
                     declared: node.name_span,
+                    also: Vec::new(),
                 });
             }
             if let Some(sn) = sup.and_then(|s| p.trajectory.get(s).map(|n| (s, n))) {

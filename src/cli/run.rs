@@ -207,8 +207,29 @@ pub(super) fn simulator_for(args: &Args, program: &Program, cell: &Cell) -> Resu
         return Err(ExitCode::from(EXIT_USAGE));
     }
     let mut sim = Simulator::new(config, &scene).map_err(|errs| {
-        let d: Vec<&dyn Diagnostic> = errs.iter().map(|e| e as &dyn Diagnostic).collect();
-        report_file(&d, &scene_path.display().to_string(), &scene_text, format);
+        // A fault given with --fault that names no part, latch or arm of the scene is shown
+        // against the option's text, not at the top of the scene file.
+        let (cli, in_scene): (Vec<&skillc::sim::SimError>, Vec<&skillc::sim::SimError>) = errs.iter().partition(|e| {
+            matches!(e, skillc::sim::SimError::InvalidFault { location, .. } if location.start == 0 && location.end == 0)
+        });
+        let mut shown = Vec::new();
+        for e in cli {
+            let skillc::sim::SimError::InvalidFault { spec: kind, .. } = e else { continue };
+            let given = args.fault.iter().find(|f| f.split(':').next() == Some(kind.as_str()) && !shown.contains(f));
+            match given {
+                Some(spec) => {
+                    shown.push(spec);
+                    report_file(&[e as &dyn Diagnostic], "--fault", spec, format);
+                }
+                None => {
+                    report_file(&[e as &dyn Diagnostic], &scene_path.display().to_string(), &scene_text, format);
+                }
+            }
+        }
+        if !in_scene.is_empty() {
+            let d: Vec<&dyn Diagnostic> = in_scene.iter().map(|e| *e as &dyn Diagnostic).collect();
+            report_file(&d, &scene_path.display().to_string(), &scene_text, format);
+        }
         ExitCode::from(1)
     })?;
     attach_force_source(args, cell, &mut sim)?;

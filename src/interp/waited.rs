@@ -1,5 +1,5 @@
-//! What a state was waiting for when it timed out or its motion ended: each conditioned
-//! exit with its thresholds and the values measured in the last cycle, for the run-time
+//! What a state was waiting for when it timed out or its motion ended: each exit, a
+//! conditioned one with its thresholds and the values measured in the last cycle, for the run-time
 //! diagnostics (only built on that error path, never in the supervision loop).
 
 use std::fmt::Write as _;
@@ -14,12 +14,13 @@ const MAX_EXITS: usize = 4;
 const MAX_THRESHOLDS: usize = 6;
 
 /// `T12 [any of Fx > 1.000 N (is 0.450), ...]; T1C [Fy >= 0.800 N (is 0.186)]`, or
-/// an empty string when the state has no conditioned exit.
+/// an empty string when the state has no exit but unconditioned ones; an exit on the end of
+/// the tool action or motion is listed as `T34 [tool finished (the tool had not finished)]`.
 pub fn describe(cp: &CompiledPart, part: Option<&ParametrizedPart>, state: usize, cur: &[f64; NDIMS]) -> String {
     let Some(st) = cp.states.get(state) else { return String::new() };
     let exits = cp.transitions.get(st.start as usize..st.end as usize).unwrap_or(&[]);
     let mut out = String::new();
-    for t in exits.iter().filter(|t| t.event == Event::Condition).take(MAX_EXITS) {
+    for t in exits.iter().filter(|t| t.event != Event::Primitive).take(MAX_EXITS) {
         let name = part
             .and_then(|p| p.net.transitions.get(t.index))
             .map(|x| x.label.clone().unwrap_or_else(|| {
@@ -31,6 +32,18 @@ pub fn describe(cp: &CompiledPart, part: Option<&ParametrizedPart>, state: usize
             out.push_str("; ");
         }
         let _ = write!(out, "{name} [");
+        // An event exit has no threshold: say which event had not come.
+        match t.event {
+            Event::ToolFinished => {
+                out.push_str("tool finished (the tool had not finished)]");
+                continue;
+            }
+            Event::MotionFinished => {
+                out.push_str("motion finished (the motion had not ended)]");
+                continue;
+            }
+            _ => {}
+        }
         let conds = cp.conditions.get(t.start as usize..t.end as usize).unwrap_or(&[]);
         for (ci, c) in conds.iter().enumerate() {
             if ci > 0 {

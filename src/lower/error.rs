@@ -5,6 +5,9 @@ use thiserror::Error;
 
 use crate::span::Span;
 
+/// Further uses of an unknown name that are shown as labels of its first use.
+pub const MAX_ALSO: usize = 8;
+
 /// A lowering error: a name that does not resolve, a word outside its closed set, a
 /// duplicate, or a construct out of place.
 #[derive(Debug, Clone, PartialEq, Error, Diagnostic)]
@@ -20,6 +23,10 @@ pub enum LowerError {
         /// Where.
         #[label("no state of this name in the net")]
         location: Span,
+        /// Further uses of the same unknown name in the skill, reported with the first
+        /// instead of as diagnostics of their own (at most [`MAX_ALSO`]).
+        #[label(collection, "also used here")]
+        also: Vec<Span>,
     },
     /// unknown trajectory node `name`.
     #[error("unknown trajectory node `{name}`")]
@@ -32,6 +39,10 @@ pub enum LowerError {
         /// Where.
         #[label("no node of this name in the trajectory")]
         location: Span,
+        /// Further uses of the same unknown name in the skill, reported with the first
+        /// instead of as diagnostics of their own (at most [`MAX_ALSO`]).
+        #[label(collection, "also used here")]
+        also: Vec<Span>,
     },
     /// unknown parameter `name`.
     #[error("unknown parameter `{name}`")]
@@ -44,6 +55,10 @@ pub enum LowerError {
         /// Where.
         #[label("no parameter of this name")]
         location: Span,
+        /// Further uses of the same unknown name in the skill, reported with the first
+        /// instead of as diagnostics of their own (at most [`MAX_ALSO`]).
+        #[label(collection, "also used here")]
+        also: Vec<Span>,
     },
     /// unknown skill `name`.
     #[error("unknown skill `{name}`")]

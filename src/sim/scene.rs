@@ -94,7 +94,7 @@ use crate::controller::Pose;
 use crate::span::Span;
 
 mod validate;
-pub use validate::did_you_mean;
+pub use validate::{did_you_mean, did_you_mean_or_list};
 
 /// A scene as read from its file.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]

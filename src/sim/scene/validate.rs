@@ -234,6 +234,24 @@ pub fn did_you_mean(name: &str, known: &[&str]) -> String {
         .unwrap_or_default()
 }
 
+/// [`did_you_mean`], or when nothing is close, the first few names there are (a name given
+/// on the command line has no scene line to look at).
+pub fn did_you_mean_or_list(name: &str, known: &[&str]) -> String {
+    const LISTED: usize = 6;
+    let close = did_you_mean(name, known);
+    if !close.is_empty() {
+        return close;
+    }
+    match known.len() {
+        0 => " (the scene declares none)".to_string(),
+        n => {
+            let names: Vec<String> = known.iter().take(LISTED).map(|k| format!("`{k}`")).collect();
+            let more = if n > LISTED { format!(" and {} more", n - LISTED) } else { String::new() };
+            format!(" (the scene has {}{more})", names.join(", "))
+        }
+    }
+}
+
 /// Past this many problems, unknown names get no "did you mean": a suggestion compares the
 /// name with every declared one, and doing so for every reference of a hostile scene would
 /// cost references times names.
