@@ -2,38 +2,83 @@
 //!
 //! The layout is printed from the AST: two spaces of indentation per block, one item per
 //! line, single spaces around `->`, `=` and after `:` and `,`, `{ ... }` blocks of
-//! assignments on one line, no column alignment (so a change to one line never re-indents
-//! its neighbours). Words and literals are copied from the source as written (a number keeps
-//! its digits), so only layout changes.
+//! assignments on one line. Words and literals are copied from the source as written (a
+//! number keeps its digits), so only layout changes.
+//!
+//! Tables are aligned as the standard library writes them, in the way of gofmt: alignment
+//! holds within a run of consecutive lines of the same kind in one block, and a blank line,
+//! a comment on a line of its own, a block or a line of another kind ends the run. So an edit
+//! re-aligns only its own run, and a blank line is how a user splits a table. In a run
+//! (`align`):
+//! - parameters: the labels start in one column, two spaces after the longest head
+//!   (`param NAME: TYPE = DEFAULT UNIT`);
+//! - states: the kind, name and command columns, one space apart, then the attributes;
+//! - transitions: the labels (`T12:`), then `KIND FROM -> TO` as one column, the `when`
+//!   guards two spaces after it and the `max`/`priority` tails two spaces after those;
+//! - trajectory nodes (the names, the interpolation), map sides and rules (the `=`);
+//! - trailing comments: two spaces after the longest line of the run that has one.
+//!
+//! A column is as wide as its widest cell that is followed by another on its line (a last
+//! cell is never padded). A guard or rule condition that would take its line past the width
+//! (`Options::width`, 100 by default) breaks before each `and`, then after the commas of a
+//! dim list (`wrap`); no other line is broken, and no line breaks inside a word.
 //!
 //! The grammar treats comments as whitespace, so the AST holds none; they are recovered by a
 //! lexical scan of the source (respecting string literals) and put back between the items
-//! they were found between. A comment on the same line after an item stays there; a comment
-//! inside an item (`param x /* c */ = 1 N`) moves to its own line before the item. At most
-//! one blank line is kept between items.
+//! they were found between (`comments`). A comment on the same line after an item stays
+//! there; a comment inside an item (`param x /* c */ = 1 N`) moves to its own line before the
+//! item. At most one blank line is kept between items.
 //!
 //! A file with syntax errors is refused, and the result is re-parsed and compared with the
 //! input's AST (spans ignored) before it is returned, so formatting never changes meaning.
 
+mod align;
+mod comments;
 pub mod error;
+mod items;
 #[cfg(test)]
 mod tests;
+mod wrap;
 
 use std::collections::HashMap;
 
-use crate::ast::{self, Item, NetItem};
+use crate::ast::{self, Item};
 use crate::parse;
 use crate::span::Span;
 
+use align::{Row, RowKind};
+pub use comments::{comment_texts, comments, Comment};
 pub use error::FmtError;
+use items::{cell, join, net_span};
 
 /// Long explanations of the formatter's codes, for `skillc explain`.
 pub const EXPLANATIONS: &[(&str, &str)] = error::EXPLANATIONS;
 
 const INDENT: &str = "  ";
 
-/// Formats a skill file. Refuses input with syntax errors.
+/// The line width wrapping aims at when none is given.
+pub const DEFAULT_WIDTH: usize = 100;
+
+/// Layout settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    /// Lines with a guard or a rule condition longer than this many characters are wrapped.
+    pub width: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { width: DEFAULT_WIDTH }
+    }
+}
+
+/// Formats a skill file with the default options. Refuses input with syntax errors.
 pub fn format(src: &str) -> Result<String, FmtError> {
+    format_with(src, &Options::default())
+}
+
+/// Formats a skill file. Refuses input with syntax errors.
+pub fn format_with(src: &str, options: &Options) -> Result<String, FmtError> {
     let parsed = parse::parse(src);
     if let Some(first) = parsed.errors.first() {
         return Err(FmtError::Syntax {
@@ -42,7 +87,7 @@ pub fn format(src: &str) -> Result<String, FmtError> {
             errors: parsed.errors.clone(),
         });
     }
-    let out = format_file(src, &parsed.file);
+    let out = format_file(src, &parsed.file, options);
     verify(src, &parsed.file, &out)?;
     Ok(out)
 }
@@ -82,70 +127,8 @@ pub fn strip_spans(v: Option<serde_json::Value>) -> Option<serde_json::Value> {
     v.map(go)
 }
 
-// ---------------------------------------------------------------- comments
-
-/// A comment found in the source.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Comment {
-    /// Where it is (for a line comment, up to but excluding the newline).
-    pub span: Span,
-    /// True for `/* ... */`.
-    pub block: bool,
-}
-
-/// Every comment of `src`, in order. Strings are skipped so `"a // b"` holds no comment; an
-/// unterminated block comment runs to the end.
-pub fn comments(src: &str) -> Vec<Comment> {
-    let b = src.as_bytes();
-    let n = b.len();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < n {
-        match b[i] {
-            b'"' => {
-                i += 1;
-                while i < n && b[i] != b'"' && b[i] != b'\n' {
-                    i += if b[i] == b'\\' { 2 } else { 1 };
-                }
-                i += 1;
-            }
-            b'/' if b.get(i + 1) == Some(&b'/') => {
-                let start = i;
-                while i < n && b[i] != b'\n' {
-                    i += 1;
-                }
-                out.push(Comment { span: Span::new(start, i), block: false });
-            }
-            b'/' if b.get(i + 1) == Some(&b'*') => {
-                let start = i;
-                i = match src.get(i + 2..).and_then(|s| s.find("*/")) {
-                    Some(k) => i + 2 + k + 2,
-                    None => n,
-                };
-                out.push(Comment { span: Span::new(start, i), block: true });
-            }
-            _ => i += 1,
-        }
-    }
-    out
-}
-
-/// The text of every comment of `src` as the formatter prints it.
-pub fn comment_texts(src: &str) -> Vec<String> {
-    comments(src)
-        .iter()
-        .map(|c| {
-            let t = src.get(c.span.start..c.span.end).unwrap_or("");
-            if c.block {
-                t.replace("\r\n", "\n")
-            } else {
-                t.trim_end().to_string()
-            }
-        })
-        .collect()
-}
-
-/// The printer: output buffer plus the comments not yet emitted.
+/// The printer: output buffer, the comments not yet emitted, and the run of rows not yet
+/// laid out.
 struct Printer<'s> {
     src: &'s str,
     comments: Vec<Comment>,
@@ -155,12 +138,27 @@ struct Printer<'s> {
     start_of_end: HashMap<usize, usize>,
     out: String,
     depth: usize,
+    width: usize,
+    /// Consecutive rows of one kind, written by `flush`.
+    run: Vec<Row>,
+    /// The depth of the rows in `run`.
+    run_depth: usize,
 }
 
-fn format_file(src: &str, file: &ast::File) -> String {
+fn format_file(src: &str, file: &ast::File, options: &Options) -> String {
     let comments = comments(src);
     let start_of_end = comments.iter().map(|c| (c.span.end, c.span.start)).collect();
-    let mut p = Printer { src, comments, next: 0, start_of_end, out: String::new(), depth: 0 };
+    let mut p = Printer {
+        src,
+        comments,
+        next: 0,
+        start_of_end,
+        out: String::new(),
+        depth: 0,
+        width: options.width,
+        run: Vec::new(),
+        run_depth: 0,
+    };
     let mut prev_end = 0;
     // File-level lints (copied into every skill by the parser), in source order among the
     // skills.
@@ -175,7 +173,6 @@ fn format_file(src: &str, file: &ast::File) -> String {
             p.leading(*prev_end, l.span().start, false, false);
             p.item(l);
             *prev_end = l.span().end;
-            p.trailing(*prev_end);
             next_lint += 1;
             *printed += 1;
         }
@@ -194,6 +191,7 @@ fn format_file(src: &str, file: &ast::File) -> String {
     print_lints_before(&mut p, &mut prev_end, usize::MAX, &mut printed);
     // Comments after the last skill.
     p.leading(prev_end, src.len(), true, true);
+    p.flush();
     let mut out = p.out;
     while out.ends_with("\n\n") {
         out.pop();
@@ -212,7 +210,9 @@ impl<'s> Printer<'s> {
         self.src.get(s.start..s.end).unwrap_or("")
     }
 
+    /// Starts a line that is not a row at the current depth (ending the run of rows).
     fn indent(&mut self) {
+        self.flush();
         for _ in 0..self.depth {
             self.out.push_str(INDENT);
         }
@@ -226,163 +226,32 @@ impl<'s> Printer<'s> {
     }
 
     fn blank_line(&mut self) {
+        self.flush();
         if !self.out.is_empty() && !self.out.ends_with("\n\n") && !self.out.ends_with("{\n") {
             self.out.push('\n');
         }
     }
 
-    /// The end of `s` without the whitespace and comments pest lets a rule swallow at its end.
-    fn trim_end(&self, s: Span) -> usize {
-        let b = self.src.as_bytes();
-        let mut e = s.end.min(b.len());
-        let mut budget = b.len() + 1;
-        while e > s.start && budget > 0 {
-            budget -= 1;
-            if b[e - 1].is_ascii_whitespace() {
-                e -= 1;
-            } else if let Some(&st) = self.start_of_end.get(&e) {
-                if st < s.start {
-                    break;
-                }
-                e = st;
-            } else {
-                break;
-            }
-        }
-        e
-    }
-
-    /// The start of the word that ends before `pos` (skipping whitespace and comments back):
-    /// the keyword of an item whose AST span starts after it.
-    fn keyword_start(&self, pos: usize) -> usize {
-        let b = self.src.as_bytes();
-        let mut e = pos.min(b.len());
-        let mut budget = b.len() + 1;
-        while e > 0 && budget > 0 {
-            budget -= 1;
-            if b[e - 1].is_ascii_whitespace() {
-                e -= 1;
-            } else if let Some(&st) = self.start_of_end.get(&e) {
-                e = st;
-            } else {
-                break;
-            }
-        }
-        while e > 0 && (b[e - 1].is_ascii_alphanumeric() || b[e - 1] == b'_') {
-            e -= 1;
-        }
-        e
-    }
-
-    fn newlines_between(&self, a: usize, b: usize) -> usize {
-        self.src.get(a.min(b)..b).map_or(0, |t| t.matches('\n').count())
-    }
-
-    fn push_comment(&mut self, c: &Comment) {
-        let text = self.text(c.span);
-        if c.block {
-            self.out.push_str(&text.replace("\r\n", "\n"));
-        } else {
-            self.out.push_str(text.trim_end());
-        }
-    }
-
-    /// Emits the comments before `to` on lines of their own at the current depth, keeping
-    /// one blank line where the source had one or more. `blank_at_start` allows a blank line
-    /// before the first comment; `closing` (before a `}` or the end) forbids one at the end.
-    fn leading(&mut self, from: usize, to: usize, blank_at_start: bool, closing: bool) {
-        let mut last = from;
-        let mut first = true;
-        while let Some(c) = self.comments.get(self.next).cloned() {
-            if c.span.start >= to {
-                break;
-            }
-            self.next += 1;
-            let gap = self.newlines_between(last, c.span.start);
-            if gap == 0 && !first && self.out.ends_with('\n') {
-                // Comments on one line stay on one line.
-                self.out.pop();
-                self.out.push(' ');
-                self.push_comment(&c);
-                self.newline();
-                last = c.span.end.max(last);
-                continue;
-            }
-            if gap >= 2 && (blank_at_start || !first) {
-                self.blank_line();
-            }
-            self.indent();
-            self.push_comment(&c);
-            self.newline();
-            last = c.span.end.max(last);
-            first = false;
-        }
-        if !closing && self.newlines_between(last, to) >= 2 && (blank_at_start || !first) {
-            self.blank_line();
-        }
-    }
-
-    /// Emits the comments before `end` not yet emitted (they sat inside an item) on lines of
-    /// their own before it.
-    fn hoist(&mut self, end: usize) {
-        while let Some(c) = self.comments.get(self.next).cloned() {
-            if c.span.start >= end {
-                break;
-            }
-            self.next += 1;
-            self.indent();
-            self.push_comment(&c);
-            self.newline();
-        }
-    }
-
-    /// Ends the current line: the comments on the source line after `end` stay on it.
-    fn trailing(&mut self, end: usize) {
-        let line_end = self.src.get(end..).and_then(|t| t.find('\n')).map_or(self.src.len(), |k| end + k);
-        while let Some(c) = self.comments.get(self.next).cloned() {
-            if c.span.start >= line_end || c.span.start < end {
-                break;
-            }
-            self.next += 1;
-            self.out.push(' ');
-            self.push_comment(&c);
-        }
-        self.newline();
-    }
-
-    /// Position of the `{` opening the block of an item starting at `from`, outside comments.
-    fn open_brace(&self, from: usize, limit: usize) -> Option<usize> {
-        let b = self.src.as_bytes();
-        let mut i = from;
-        let mut ci = self.comments.partition_point(|c| c.span.start < from);
-        while i < limit.min(b.len()) {
-            if let Some(c) = self.comments.get(ci) {
-                if c.span.start == i {
-                    i = c.span.end;
-                    ci += 1;
-                    continue;
-                }
-                if c.span.start < i {
-                    ci += 1;
-                    continue;
-                }
-            }
-            if b[i] == b'{' {
-                return Some(i);
-            }
-            i += 1;
-        }
-        None
-    }
-
-    /// Prints a line-level element: hoists its inner comments, prints its text, keeps its
-    /// trailing comments.
-    fn line(&mut self, span: Span, text: &str) {
+    /// Adds a line-level item as a row of the current run: hoists the comments inside it,
+    /// keeps its trailing comments with it. A row of another kind or depth ends the run.
+    fn row(&mut self, span: Span, kind: RowKind, cells: Vec<align::Cell>) {
         let end = self.trim_end(span);
         self.hoist(end);
-        self.indent();
-        self.out.push_str(text);
-        self.trailing(end);
+        let comment = self.trailing_comments(end);
+        if self.run.first().is_some_and(|r| r.kind != kind) || self.run_depth != self.depth {
+            self.flush();
+        }
+        self.run_depth = self.depth;
+        self.run.push(Row::new(kind, cells, comment));
+    }
+
+    /// Lays out and writes the run of rows.
+    fn flush(&mut self) {
+        if self.run.is_empty() {
+            return;
+        }
+        let run = std::mem::take(&mut self.run);
+        align::layout(&run, self.run_depth * INDENT.len(), self.width, &mut self.out);
     }
 
     /// Prints a block: `head {`, the children (each printed by `child` after its leading
@@ -420,8 +289,6 @@ impl<'s> Printer<'s> {
         self.indent();
         self.out.push('}');
     }
-
-    // ------------------------------------------------------------ skills
 
     fn skill(&mut self, s: &ast::Skill) {
         let mut head = format!("skill {}", s.name.text);
@@ -463,14 +330,14 @@ impl<'s> Printer<'s> {
     fn item(&mut self, it: &Item) {
         let span = self.item_span(it);
         match it {
-            Item::Category(w) => self.line(span, &format!("category {}", w.text)),
+            Item::Category(w) => self.row(span, RowKind::Category, vec![cell(format!("category {}", w.text))]),
             Item::Description(d) => {
                 let t = format!("description {}", self.string(d));
-                self.line(span, &t)
+                self.row(span, RowKind::Description, vec![cell(t)])
             }
             Item::Activities { names, .. } => {
                 let t = format!("activities {}", join(names.iter().map(|w| w.text.as_str()), " "));
-                self.line(span, &t)
+                self.row(span, RowKind::Activities, vec![cell(t)])
             }
             Item::Requires { tools, sensors, .. } => {
                 let mut t = String::from("requires");
@@ -480,27 +347,15 @@ impl<'s> Printer<'s> {
                 if let Some(l) = sensors {
                     t.push_str(&format!(" sensors({})", join(l.iter().map(|w| w.text.as_str()), ", ")));
                 }
-                self.line(span, &t)
+                self.row(span, RowKind::Requires, vec![cell(t)])
             }
             Item::Lint { level, codes, .. } => {
                 let t = format!("{}({})", level.keyword(), join(codes.iter().map(|w| w.text.as_str()), ", "));
-                self.line(span, &t)
+                self.row(span, RowKind::Lint, vec![cell(t)])
             }
             Item::Param(p) => {
-                let mut t = format!("param {}", p.name.text);
-                if let Some(ty) = &p.ty {
-                    t.push_str(": ");
-                    t.push_str(&ty.text);
-                }
-                if let Some(q) = &p.default {
-                    t.push_str(" = ");
-                    t.push_str(&self.quantity(q));
-                }
-                if let Some(l) = &p.label {
-                    t.push(' ');
-                    t.push_str(self.string(l));
-                }
-                self.line(span, &t)
+                let cells = self.param_cells(p);
+                self.row(span, RowKind::Param, cells)
             }
             Item::Input { items, .. } => {
                 let parts: Vec<String> = items
@@ -510,217 +365,39 @@ impl<'s> Printer<'s> {
                         ast::InputItem::Param(w) => w.text.clone(),
                     })
                     .collect();
-                self.line(span, &format!("input {}", parts.join(", ")))
+                self.row(span, RowKind::Input, vec![cell(format!("input {}", parts.join(", ")))])
             }
             Item::Trajectory { nodes, span } => {
-                self.block(*span, "trajectory", nodes, |_, n| n.span, |p, n| p.node(n));
+                self.block(*span, "trajectory", nodes, |_, n| n.span, |p, n| {
+                    let cells = p.node_cells(n);
+                    p.row(n.span, RowKind::Node, cells)
+                });
                 self.trailing(self.trim_end(*span));
             }
             Item::Map(m) => {
                 self.block(m.span, &format!("map {}", m.node.text), &m.sides, |_, s| s.span, |p, s| {
-                    let t = p.map_side(s);
-                    p.line(s.span, &t)
+                    let cells = p.map_side_cells(s);
+                    p.row(s.span, RowKind::MapSide, cells)
                 });
                 self.trailing(self.trim_end(m.span));
             }
             Item::Net { items, span } => {
-                self.block(*span, "net", items, |_, i| net_span(i), |p, i| {
-                    let t = p.net_item(i);
-                    p.line(net_span(i), &t)
+                self.block(*span, "net", items, |_, i| net_span(i), |p, i| match i {
+                    ast::NetItem::State(s) => {
+                        let cells = p.state_cells(s);
+                        p.row(s.span, RowKind::State, cells)
+                    }
+                    ast::NetItem::Transition(t) => {
+                        let cells = p.transition_cells(t);
+                        p.row(t.span, RowKind::Transition, cells)
+                    }
                 });
                 self.trailing(self.trim_end(*span));
             }
             Item::Rule(r) => {
-                let body = match &r.body {
-                    ast::RuleBody::Controls(c) => self.r21(c),
-                    ast::RuleBody::Condition(c) => self.condition(c),
-                };
-                self.line(span, &format!("rule {} = {body}", r.name.text))
+                let cells = self.rule_cells(r);
+                self.row(span, RowKind::Rule, cells)
             }
         }
     }
-
-    fn node(&mut self, n: &ast::NodeDecl) {
-        let mut t = format!("node {}", n.name.text);
-        if let Some(i) = &n.interpolation {
-            t.push(' ');
-            t.push_str(&i.text);
-        }
-        let types: Vec<String> = n
-            .types
-            .iter()
-            .map(|ty| format!("{}: {}", join(ty.dims.iter().map(|w| w.text.as_str()), " "), ty.node_type.text))
-            .collect();
-        if types.is_empty() {
-            t.push_str(" {}");
-        } else {
-            t.push_str(&format!(" {{ {} }}", types.join("; ")));
-        }
-        self.line(n.span, &t)
-    }
-
-    /// A string literal as written, quotes and escapes included. Scanned from its start, as
-    /// the end of its span is not relied on for strings holding comment-like text.
-    fn string(&self, l: &ast::StringLit) -> &'s str {
-        let b = self.src.as_bytes();
-        let mut i = l.span.start + 1;
-        while i < b.len() && b[i] != b'"' && b[i] != b'\n' {
-            i += if b[i] == b'\\' { 2 } else { 1 };
-        }
-        self.text(Span::new(l.span.start, (i + 1).min(b.len())))
-    }
-
-    fn quantity(&self, q: &ast::QuantityLit) -> String {
-        let num_end = q.unit.as_ref().map_or(q.span.end, |u| u.span.start);
-        let num = self.text(Span::new(q.span.start, num_end)).trim();
-        match &q.unit {
-            Some(u) => format!("{num} {}", u.text),
-            None => num.to_string(),
-        }
-    }
-
-    fn value(&self, v: &ast::Value) -> String {
-        match v {
-            ast::Value::Literal(q) => self.quantity(q),
-            ast::Value::Name(w) => w.text.clone(),
-        }
-    }
-
-    fn assigns(&self, a: &[ast::Assign]) -> String {
-        if a.is_empty() {
-            return "{}".to_string();
-        }
-        let parts: Vec<String> =
-            a.iter().map(|x| format!("{} = {}", join(x.dims.iter().map(|w| w.text.as_str()), " "), self.value(&x.value))).collect();
-        format!("{{ {} }}", parts.join("; "))
-    }
-
-    fn map_side(&self, s: &ast::MapSide) -> String {
-        let mut t = format!("{} = ", s.side.text);
-        match &s.source {
-            ast::Source::Target { k, offset, .. } => {
-                t.push_str(&format!("target({k})"));
-                // An empty `+ offset {}` means nothing and is dropped (the AST is the same).
-                if !offset.is_empty() {
-                    t.push_str(" + offset ");
-                    t.push_str(&self.assigns(offset));
-                }
-            }
-            ast::Source::NodeState(r) => t.push_str(&state_ref(r)),
-        }
-        if !s.with.is_empty() {
-            t.push_str(" with ");
-            t.push_str(&self.assigns(&s.with));
-        }
-        if !s.tolerance.is_empty() {
-            t.push_str(" tolerance ");
-            t.push_str(&self.assigns(&s.tolerance));
-        }
-        t
-    }
-
-    fn select(&self, items: &[ast::SelectItem]) -> String {
-        let parts: Vec<String> = items
-            .iter()
-            .map(|i| {
-                let mut s = String::new();
-                if i.negated {
-                    s.push('!');
-                }
-                s.push_str(&i.name.text);
-                if let Some(m) = &i.mode {
-                    s.push_str(": ");
-                    s.push_str(&m.text);
-                }
-                s
-            })
-            .collect();
-        parts.join(", ")
-    }
-
-    fn r21(&self, c: &ast::R21Source) -> String {
-        format!("{}[{}]", state_ref(&c.at), self.select(&c.select))
-    }
-
-    fn condition(&self, c: &ast::Condition) -> String {
-        let quant = if c.any {
-            "any "
-        } else if self.text(c.span).starts_with("all") && c.select.first().is_none_or(|s| s.span.start != c.span.start) {
-            "all "
-        } else {
-            ""
-        };
-        format!("{quant}{} {} {}", self.select(&c.select), c.op.text, state_ref(&c.at))
-    }
-
-    fn net_item(&self, i: &NetItem) -> String {
-        match i {
-            NetItem::State(s) => {
-                let mut t = format!("{} {}", s.kind.text, s.name.text);
-                if let Some(c) = &s.command {
-                    t.push(' ');
-                    t.push_str(&c.text);
-                }
-                for a in &s.attrs {
-                    t.push(' ');
-                    match a {
-                        ast::StateAttr::Unproductive(_) => t.push_str("unproductive"),
-                        ast::StateAttr::Interrupt(_) => t.push_str("interrupt"),
-                        ast::StateAttr::On(w) => t.push_str(&format!("on {}", w.text)),
-                        ast::StateAttr::Controls(c) => t.push_str(&format!("controls {}", self.r21(c))),
-                        ast::StateAttr::Supervises(w) => t.push_str(&format!("supervises {}", w.text)),
-                    }
-                }
-                t
-            }
-            NetItem::Transition(tr) => {
-                let mut t = String::new();
-                if let Some(l) = &tr.label {
-                    t.push_str(&l.text);
-                    t.push_str(": ");
-                }
-                if let Some(k) = &tr.kind {
-                    t.push_str(&k.text);
-                    t.push(' ');
-                }
-                t.push_str(&format!("{} -> {}", tr.from.text, tr.to.text));
-                match &tr.guard {
-                    Some(ast::Guard::ToolFinished(_)) => t.push_str(" when tool finished"),
-                    Some(ast::Guard::MotionFinished(_)) => t.push_str(" when motion finished"),
-                    Some(ast::Guard::Conditions(cs)) => {
-                        let parts: Vec<String> = cs.iter().map(|c| self.condition(c)).collect();
-                        t.push_str(" when ");
-                        t.push_str(&parts.join(" and "));
-                    }
-                    None => {}
-                }
-                if let Some((v, _)) = &tr.max {
-                    t.push_str(" max ");
-                    t.push_str(&self.value(v));
-                }
-                if let Some((n, s)) = &tr.priority {
-                    let written = self.text(*s).trim_start_matches("priority").trim();
-                    let ok = written.parse::<f64>().is_ok_and(|w| w == *n);
-                    t.push_str(" priority ");
-                    t.push_str(&if ok { written.to_string() } else { n.to_string() });
-                }
-                t
-            }
-        }
-    }
-}
-
-fn net_span(i: &NetItem) -> Span {
-    match i {
-        NetItem::State(s) => s.span,
-        NetItem::Transition(t) => t.span,
-    }
-}
-
-fn state_ref(r: &ast::NodeStateRef) -> String {
-    format!("{}.{}", r.node.text, r.side.text)
-}
-
-fn join<'a>(it: impl Iterator<Item = &'a str>, sep: &str) -> String {
-    it.collect::<Vec<_>>().join(sep)
 }

@@ -1,4 +1,4 @@
-//! `skillc fmt [--check] FILE...`: rewrite skill files in the canonical layout.
+//! `skillc fmt [--check] [--width N] FILE...`: rewrite skill files in the canonical layout.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -15,11 +15,15 @@ pub struct Args {
     /// Change nothing; list the files that would change and exit 1 if there are any.
     #[arg(long)]
     pub check: bool,
+    /// Wrap guards and rule conditions longer than this many characters.
+    #[arg(long, value_name = "N", default_value_t = skillc::fmt::DEFAULT_WIDTH as u32, value_parser = clap::value_parser!(u32).range(1..))]
+    pub width: u32,
 }
 
 /// Runs the command: 0 when every file is formatted (or, with `--check`, already was), 1
 /// when a file would change or cannot be parsed, 2 on I/O failure.
 pub fn run(args: &Args) -> ExitCode {
+    let options = skillc::fmt::Options { width: args.width as usize };
     let mut failed = false;
     let mut io_failed = false;
     for path in &args.files {
@@ -35,7 +39,7 @@ pub fn run(args: &Args) -> ExitCode {
         let (text, not_utf8) = skillc::parse::decode(&bytes);
         let result = match not_utf8 {
             Some(e) => Err(FmtError::Syntax { count: 1, location: e.span(), errors: vec![e] }),
-            None => skillc::fmt::format(&text),
+            None => skillc::fmt::format_with(&text, &options),
         };
         let formatted = match result {
             Ok(f) => f,
