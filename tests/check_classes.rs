@@ -115,9 +115,13 @@ fn guards_that_hold_when_their_motion_starts() {
 #[test]
 fn follow_on_diagnostics_of_a_syntax_error_are_cut_to_one() {
     let stdlib_insert = include_str!("../stdlib_skills/insert.skill").replace("skill Insert", "skill Insert2");
+    // T21's guard emptied: from its `when` (the guard is wrapped over two lines) to `max`.
+    let t21 = stdlib_insert.find("T21:").expect("T21");
+    let when = t21 + stdlib_insert[t21..].find("when").expect("when");
+    let max = t21 + stdlib_insert[t21..].find("max retries").expect("max");
     for broken in [
         stdlib_insert.replace("TS3:  ok -> release", "TS3:  ok release"),
-        stdlib_insert.replace("when z = approach.initial and F = approach.initial  max retries", "when  max retries"),
+        format!("{}when  {}", &stdlib_insert[..when], &stdlib_insert[max..]),
     ] {
         let mut lib = Library::with_stdlib();
         let id = lib.add_source("author.skill", broken.as_bytes());

@@ -135,8 +135,8 @@ fn clean_document_has_no_errors_and_a_change_brings_them() {
     let diags = c.open(URI, &text);
     assert!(diags.iter().all(|d| d["severity"] != 1), "{diags:#?}");
     // Break one state name with an incremental change.
-    let (l, ch) = pos_of(&text, "T01:  precondition start");
-    let start = ch + "T01:  precondition ".len() as u32;
+    let (l, ch) = pos_of(&text, "precondition start -> descend");
+    let start = ch + "precondition ".len() as u32;
     c.notify(
         "textDocument/didChange",
         json!({"textDocument": {"uri": URI, "version": 2}, "contentChanges": [{"range": {"start": {"line": l, "character": start}, "end": {"line": l, "character": start + 5}}, "text": "strat"}]}),
