@@ -15,6 +15,9 @@
 //! still aligns the cells before the guard; the columns from the guard on, and the comment
 //! column, are computed from the rows that stay on one line. A row that fits on its own but
 //! would not with those columns keeps single gaps from the guard on.
+//!
+//! Widths are counted in `char`s (`wrap::width_of`), so multibyte text in strings and
+//! comments aligns by characters, not bytes.
 
 use super::wrap::{self, Guard};
 

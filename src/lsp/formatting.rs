@@ -1,5 +1,6 @@
-//! `textDocument/formatting`: the whole document through `skillc fmt`. A document with
-//! syntax errors is not formatted (the result is null), as `skillc fmt` refuses to write it.
+//! `textDocument/formatting`: the whole document through `skillc fmt` at its default width
+//! (the request's options carry no line width). A document with syntax errors is not
+//! formatted (the result is null), as `skillc fmt` refuses to write it.
 
 use lsp_server::ResponseError;
 use lsp_types::{DocumentFormattingParams, Range, TextEdit};
