@@ -19,7 +19,7 @@
 //!
 //! ```text
 //! T12: interrupt descend -> back_off
-//!        when any F > approach.final  priority 1
+//!     when any F > approach.final  priority 1
 //! ```
 //!
 //! Widths are counted in `char`s: words are ASCII and comments or strings never sit inside
@@ -65,9 +65,10 @@ impl Guard {
         t
     }
 
-    /// Writes the guard broken over lines, starting at column `col` of the last line of
-    /// `out`, followed by `tail` (the `max`/`priority` words) if any. `indent` is the
-    /// row's indentation. Returns the column where the last line ends.
+    /// Writes the guard of a row too long for one line, starting at column `col` of the
+    /// last line of `out`, followed by `tail` (the `max`/`priority` words) if any, broken
+    /// as the module doc says. `indent` is the row's indentation. Returns the column where
+    /// the last line ends.
     pub fn push_wrapped(&self, out: &mut String, col: usize, indent: usize, width: usize, tail: Option<&str>) -> usize {
         // A guard starting past half the width starts a line of its own, two levels in.
         let col = if col > width / 2 {
