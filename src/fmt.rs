@@ -7,8 +7,10 @@
 //!
 //! Tables are aligned as the standard library writes them, in the way of gofmt: alignment
 //! holds within a run of consecutive lines of the same kind in one block, and a blank line,
-//! a comment on a line of its own, a block or a line of another kind ends the run. So an edit
-//! re-aligns only its own run, and a blank line is how a user splits a table. In a run
+//! a block or a line of another kind ends the run. A comment on a line of its own between
+//! two rows stays in the run without taking part in its columns, as the stdlib puts a note
+//! above one transition of its table. So an edit re-aligns only its own run, and a blank line
+//! is how a user splits a table. In a run
 //! (`align`):
 //! - parameters: the labels start in one column, two spaces after the longest head
 //!   (`param NAME: TYPE = DEFAULT UNIT`);

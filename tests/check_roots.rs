@@ -44,6 +44,23 @@ fn mutate(from: &str, to: &str) -> String {
     src.replacen(from, to, 1)
 }
 
+/// The Insert without the line that starts with `head` (after its indentation): the layout
+/// of the rest of the line does not matter.
+fn without_line(head: &str) -> String {
+    let src = insert();
+    let lines: Vec<&str> = src.split_inclusive('\n').collect();
+    let at = lines.iter().position(|l| l.trim_start().starts_with(head));
+    let Some(at) = at else { panic!("the stdlib Insert has no line starting with {head:?}") };
+    let mut out: String = lines[..at].concat();
+    // A guard wrapped onto continuation lines goes with its line.
+    let mut next = at + 1;
+    while lines.get(next).is_some_and(|l| l.trim_start().starts_with("and ") || l.trim_start().starts_with("or ")) {
+        next += 1;
+    }
+    out.push_str(&lines[next..].concat());
+    out
+}
+
 #[test]
 fn the_unmutated_skill_is_clean() {
     let d = diags_of(&insert());
@@ -54,14 +71,14 @@ fn the_unmutated_skill_is_clean() {
 fn a_missing_transition_gives_its_cause_then_one_consequence() {
     let cases = [
         // The precondition: nothing leaves `start`.
-        ("    T01:  precondition start -> descend  when z = approach.initial\n", "check::missing_precondition"),
+        ("T01:", "check::missing_precondition"),
         // The completion: `done` is never entered, and `descend` has no regular exit.
-        ("    T1C:  completion descend -> done     when Fy >= bottom.final       priority 2\n", "check::missing_completion"),
+        ("T1C:", "check::missing_completion"),
         // One quality criterion: the success branch is cut off.
-        ("    TCS:  quality done -> ok             when all Fx, Fz <= bottom.final\n", "check::quality_not_exhaustive"),
+        ("TCS:", "check::quality_not_exhaustive"),
     ];
     for (line, root) in cases {
-        let d = diags_of(&mutate(line, ""));
+        let d = diags_of(&without_line(line));
         assert_eq!(code(&d[0]), root, "{d:#?}");
         let consequences: Vec<&Diag> = d.iter().filter(|d| is_consequence(d)).collect();
         assert_eq!(consequences.len(), 1, "one follow-on for {root}: {d:#?}");
@@ -75,7 +92,7 @@ fn a_missing_transition_gives_its_cause_then_one_consequence() {
 #[test]
 fn cut_off_states_are_one_report_after_the_dead_end() {
     // Without `ok -> release`, `ok` is a dead end and the three states behind it unreachable.
-    let d = diags_of(&mutate("    TS3:  ok -> release\n", ""));
+    let d = diags_of(&without_line("TS3:"));
     let codes: Vec<String> = d.iter().map(code).collect();
     assert_eq!(codes, ["check::no_path_to_goal", "check::unreachable_state"], "{d:#?}");
     let msg = d[1].error.to_string();
@@ -100,7 +117,7 @@ fn a_dim_the_node_does_not_supervise_is_reported_once_with_every_use() {
 #[test]
 fn an_unknown_name_is_reported_once_at_its_first_use() {
     // The node `bottom` removed: its map and three conditions name it.
-    let src = mutate("    node bottom linear { z: constant; Fx Fz: zero; Fy: infiniteChange }\n", "");
+    let src = without_line("node bottom ");
     let d = diags_of(&src);
     assert_eq!(d.iter().map(code).collect::<Vec<_>>(), ["lower::unknown_node"], "{d:#?}");
     let lines = label_lines(&d[0], &src);
@@ -109,7 +126,7 @@ fn an_unknown_name_is_reported_once_at_its_first_use() {
 
     // The parameter `retries` removed: the `input` line above the net is its first use,
     // though the net is lowered first.
-    let src = mutate("  param retries: count = 3             \"Retries after an interruption (T21)\"\n", "");
+    let src = without_line("param retries:");
     let d = diags_of(&src);
     assert_eq!(d.len(), 1, "{d:#?}");
     let first = src.lines().position(|l| l.trim_start().starts_with("input")).map_or(0, |i| i + 1);

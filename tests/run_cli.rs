@@ -210,11 +210,10 @@ fn a_target_out_of_reach_ends_the_run_with_a_fault() {
 /// ending without contact means nothing was there to insert.
 fn insert_with_failure_exit(dir: &std::path::Path) {
     let src = include_str!("../stdlib_skills/insert.skill");
-    let completion = "    T1C:  completion descend -> done     when Fy >= bottom.final       priority 2\n";
-    assert!(src.contains(completion), "the stdlib Insert changed");
+    let completion = src.split_inclusive('\n').find(|l| l.trim_start().starts_with("T1C:")).expect("Insert's completion T1C");
     let skill = src.replacen("skill Insert {", "skill InsertChecked {", 1).replacen(
         completion,
-        &format!("{completion}    T1F:  failure descend -> jammed      when motion finished          priority 3\n"),
+        &format!("{completion}    T1F: failure descend -> jammed when motion finished priority 3\n"),
         1,
     );
     std::fs::write(dir.join("insert_checked.skill"), skill).expect("write the skill");

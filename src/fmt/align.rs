@@ -2,7 +2,9 @@
 //!
 //! A row is one line-level item split into cells (a state is kind, name, command,
 //! attributes). The printer collects consecutive rows of one kind at one depth into a run;
-//! a blank line, a comment on a line of its own, a block or a row of another kind ends it.
+//! a blank line, a block or a row of another kind ends it. A comment on a line of its own
+//! between two rows of a run stays in the run (as the stdlib writes a note above one
+//! transition of the table) and takes no part in the columns.
 //! The run is then laid out in two passes: the widths of its columns, then the lines.
 //!
 //! As in gofmt's tabwriter, a column is as wide as its widest cell that is followed by
@@ -83,12 +85,15 @@ impl Cell {
     }
 }
 
-/// One line-level item: its cells and the comments after it on its line.
+/// One line-level item: its cells and the comments after it on its line; or a comment on
+/// a line of its own between two items of the run.
 #[derive(Debug, Clone)]
 pub(super) struct Row {
     pub kind: RowKind,
     cells: Vec<Cell>,
     comment: Option<String>,
+    /// A comment line inside the run: written as it is, taking no part in the columns.
+    pub own_line: Option<String>,
 }
 
 impl Row {
@@ -97,7 +102,12 @@ impl Row {
         while matches!(cells.last(), Some(Cell::Text(t)) if t.is_empty()) {
             cells.pop();
         }
-        Row { kind, cells, comment }
+        Row { kind, cells, comment, own_line: None }
+    }
+
+    /// A comment line between rows of a run.
+    pub fn comment_line(kind: RowKind, text: String) -> Row {
+        Row { kind, cells: Vec::new(), comment: None, own_line: Some(text) }
     }
 }
 
@@ -160,6 +170,11 @@ pub(super) fn layout(rows: &[Row], indent: usize, width: usize, out: &mut String
     // Pass 2: the lines.
     for p in &prep {
         out.extend(std::iter::repeat_n(' ', indent));
+        if let Some(text) = &p.row.own_line {
+            out.push_str(text);
+            out.push('\n');
+            continue;
+        }
         let mut col = indent;
         let n = p.texts.len();
         for k in 0..n {

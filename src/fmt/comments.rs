@@ -1,7 +1,7 @@
 //! Comments: found by a lexical scan of the source (the grammar treats them as whitespace,
 //! so the AST holds none) and put back between the items they were found between.
 
-use super::align::COMMENT_GAP;
+use super::align::{Row, COMMENT_GAP};
 use super::Printer;
 use crate::span::Span;
 
@@ -136,6 +136,22 @@ impl<'s> Printer<'s> {
             self.next += 1;
             let gap = self.newlines_between(last, c.span.start);
             let text = self.comment_text(&c);
+            // Inside a run of rows, with no blank line before it, a comment line stays in
+            // the run: the rows around it keep one set of columns.
+            let in_run = self.run.last().filter(|_| self.run_depth == self.depth && (gap < 2 || !(blank_at_start || !first)));
+            if let Some(kind) = in_run.map(|r| r.kind) {
+                match self.run.last_mut().and_then(|r| r.own_line.as_mut()).filter(|_| gap == 0 && !first) {
+                    // Comments on one line stay on one line.
+                    Some(prev) => {
+                        prev.push(' ');
+                        prev.push_str(&text);
+                    }
+                    None => self.run.push(Row::comment_line(kind, text)),
+                }
+                last = c.span.end.max(last);
+                first = false;
+                continue;
+            }
             if gap == 0 && !first && self.out.ends_with('\n') {
                 // Comments on one line stay on one line.
                 self.out.pop();

@@ -201,13 +201,27 @@ fn consecutive_params_align_their_labels() {
 }
 
 #[test]
-fn a_blank_line_a_comment_line_or_another_kind_ends_a_run() {
+fn a_blank_line_or_another_kind_ends_a_run_a_comment_line_does_not() {
     let src = "skill A {\n  param a \"A\"\n  param long_name \"L\"\n\n  param b \"B\"\n  param bb_long \"BB\"\n  // own line\n  param c \"C\"\n  input a\n  param d \"D\"\n}\n";
     let out = check_formatted(src);
     assert_eq!(col(&out, "\"A\"", "\""), col(&out, "\"L\"", "\""));
     assert_eq!(col(&out, "\"B\"", "\""), col(&out, "\"BB\"", "\""));
     assert_ne!(col(&out, "\"A\"", "\""), col(&out, "\"B\"", "\""), "{out}");
-    assert!(out.contains("  param c  \"C\"\n  input a\n  param d  \"D\"\n"), "{out}");
+    // The comment line stays between its rows, which keep the run's columns.
+    assert_eq!(col(&out, "\"C\"", "\""), col(&out, "\"BB\"", "\""), "{out}");
+    assert!(out.contains("  param bb_long  \"BB\"\n  // own line\n  param c        \"C\"\n  input a\n  param d  \"D\"\n"), "{out}");
+}
+
+#[test]
+fn comment_lines_inside_a_transition_table_keep_its_columns() {
+    let src = net_of("    T01: precondition s -> a when z = n.initial\n    // why T12 wins\n    // second line\n    T12:  interrupt a -> b  when any F > n.final priority 1\n");
+    let out = check_formatted(&src);
+    assert_eq!(col(&out, "T01:", "when"), col(&out, "T12:", "when"), "{out}");
+    assert!(out.contains("    // why T12 wins\n    // second line\n"), "{out}");
+    // Comments on one line after a comment line stay on it.
+    let src = net_of("    T01: precondition s -> a when z = n.initial\n    /* a */   // b\n    T12: interrupt a -> b when any F > n.final\n");
+    let out = check_formatted(&src);
+    assert!(out.contains("\n    /* a */ // b\n    T12:"), "{out}");
 }
 
 #[test]
