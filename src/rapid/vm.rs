@@ -10,6 +10,7 @@ pub mod engine;
 pub mod error;
 pub mod eval;
 pub mod exec;
+mod fast;
 pub mod instr;
 pub mod load;
 pub mod parse;

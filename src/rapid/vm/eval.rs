@@ -95,22 +95,32 @@ impl<'w> Task<'w> {
 
     /// Evaluates to a number.
     pub fn num(&mut self, f: &mut Frame, e: &PExpr) -> Result<f64, Fault> {
-        let v = self.eval(f, e)?;
-        v.num().ok_or_else(|| self.fatal(e.pos, format!("a num is expected here, not a {}", v.type_name()), "use a numeric expression"))
+        self.fnum(f, &e.e, e.pos)
     }
 
     /// Evaluates to a truth value.
     pub fn cond(&mut self, f: &mut Frame, e: &PExpr) -> Result<bool, Fault> {
-        let v = self.eval(f, e)?;
-        v.bool().ok_or_else(|| self.fatal(e.pos, format!("a bool is expected here, not a {}", v.type_name()), "use a condition"))
+        self.fcond(f, &e.e, e.pos)
     }
 
-    fn ev_num(&mut self, f: &mut Frame, e: &Expr, pos: Pos) -> Result<f64, Fault> {
+    pub(super) fn ev_num(&mut self, f: &mut Frame, e: &Expr, pos: Pos) -> Result<f64, Fault> {
         let v = self.ev(f, e, pos)?;
         v.num().ok_or_else(|| self.fatal(pos, format!("a num is expected here, not a {}", v.type_name()), "use a numeric expression"))
     }
 
-    fn ev(&mut self, f: &mut Frame, e: &Expr, pos: Pos) -> Result<Value, Fault> {
+    pub(super) fn ev(&mut self, f: &mut Frame, e: &Expr, pos: Pos) -> Result<Value, Fault> {
+        // Arithmetic over numbers without a Value per operand (see `fast`).
+        if let Expr::Bin(BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div, ..) = e {
+            if let Some(n) = self.try_num(f, e) {
+                return Ok(Value::Num(n));
+            }
+        }
+        self.ev_general(f, e, pos)
+    }
+
+    /// [`Self::ev`] without the arithmetic fast path at the top, so that an expression it
+    /// could not take is evaluated once more at most, not once per level.
+    fn ev_general(&mut self, f: &mut Frame, e: &Expr, pos: Pos) -> Result<Value, Fault> {
         Ok(match e {
             Expr::Lit(v) => v.clone(),
             Expr::Data(root) => self.read(f, *root, &[], pos)?,
@@ -152,8 +162,8 @@ impl<'w> Task<'w> {
             Expr::Bin(op, a, b) => {
                 // AND and OR evaluate both operands in RAPID (no short circuit), which only
                 // matters for side effects a condition of the subset cannot have.
-                let x = self.ev(f, a, pos)?;
-                let y = self.ev(f, b, pos)?;
+                let x = self.ev_general(f, a, pos)?;
+                let y = self.ev_general(f, b, pos)?;
                 self.binary(*op, x, y, pos)?
             }
             Expr::User(r, args) => {
@@ -170,6 +180,8 @@ impl<'w> Task<'w> {
                     }
                 }
             }
+            // The force task's readings: no argument lists (see `fast`).
+            Expr::Builtin(Func::Abs | Func::TestSignRead | Func::AInput, _) => Value::Num(self.fnum(f, e, pos)?),
             Expr::Builtin(func, args) => self.func(f, *func, args, pos)?,
         })
     }
@@ -194,8 +206,8 @@ impl<'w> Task<'w> {
         }
     }
 
-    fn index(&mut self, f: &mut Frame, i: &Expr, pos: Pos) -> Result<usize, Fault> {
-        let n = self.ev_num(f, i, pos)?;
+    pub(super) fn index(&mut self, f: &mut Frame, i: &Expr, pos: Pos) -> Result<usize, Fault> {
+        let n = self.fnum(f, i, pos)?;
         if n < 1.0 || n.fract() != 0.0 || n > 1.0e9 {
             return Err(self.raise(errno::ERR_OUTOFBND, pos, format!("array index {n} is not a whole number from 1")));
         }
@@ -204,7 +216,7 @@ impl<'w> Task<'w> {
 
     /// Runs `k` on the value of a data root, borrowing the shared persistents only for a
     /// PERS.
-    fn with_root<R>(&self, f: &Frame, root: Root, k: impl FnOnce(&Value) -> R) -> R {
+    pub(super) fn with_root<R>(&self, f: &Frame, root: Root, k: impl FnOnce(&Value) -> R) -> R {
         match root {
             Root::Local(s) => k(&f.locals[s as usize]),
             Root::Task(s) => k(&self.data[s as usize]),
@@ -364,7 +376,7 @@ impl<'w> Task<'w> {
         }
     }
 
-    fn func(&mut self, f: &mut Frame, func: Func, args: &[Arg], pos: Pos) -> Result<Value, Fault> {
+    pub(super) fn func(&mut self, f: &mut Frame, func: Func, args: &[Arg], pos: Pos) -> Result<Value, Fault> {
         let a = Args::of(args);
         let deg = |v: f64| v.to_degrees();
         Ok(match func {
@@ -563,7 +575,7 @@ impl<'w> Task<'w> {
                     return Err(self.fatal(pos, "ClkRead needs a clock", "pass a clock variable"));
                 };
                 let key = self.clock_key(f, a.req[0], pos)?;
-                Value::Num(self.world.borrow().clock_read(&key))
+                Value::Num(self.world.borrow().clock_read(key))
             }
             Func::FcGetForce => {
                 let unit = self.world.borrow().task_unit(self.index).ok_or_else(|| self.fatal(pos, "FCGetForce in a task without a mechanical unit", "call it in a motion task"))?;
@@ -574,11 +586,12 @@ impl<'w> Task<'w> {
     }
 
     /// The identity of a clock datum: the task and the data name's slot.
-    pub fn clock_key(&mut self, _f: &mut Frame, e: &PExpr, pos: Pos) -> Result<String, Fault> {
+    pub fn clock_key(&mut self, _f: &mut Frame, e: &PExpr, pos: Pos) -> Result<super::world::ClockKey, Fault> {
+        use super::world::ClockKey;
         match &e.e {
-            Expr::Data(Root::Task(s)) => Ok(format!("{}:{s}", self.index)),
-            Expr::Data(Root::Pers(s)) => Ok(format!("p:{s}")),
-            Expr::Data(Root::Local(s)) => Ok(format!("{}:l{s}:{}", self.index, self.at.0)),
+            Expr::Data(Root::Task(s)) => Ok(ClockKey::Task(self.index, *s)),
+            Expr::Data(Root::Pers(s)) => Ok(ClockKey::Pers(*s)),
+            Expr::Data(Root::Local(s)) => Ok(ClockKey::Local(self.index, *s, self.at.0)),
             _ => Err(self.fatal(pos, "a clock must be a data name", "pass a clock variable")),
         }
     }

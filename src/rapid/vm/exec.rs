@@ -288,7 +288,14 @@ impl<'w> Task<'w> {
         match &s.kind {
             StmtKind::Assign(place, value) => {
                 let v = self.eval(f, value)?;
-                self.assign(f, place, v)?;
+                match v {
+                    Value::Num(n) => {
+                        if let Some(n) = self.assign_num(f, place, n)? {
+                            self.assign(f, place, Value::Num(n))?;
+                        }
+                    }
+                    v => self.assign(f, place, v)?,
+                }
             }
             StmtKind::User(r, args) => {
                 let r = *r;

@@ -58,7 +58,7 @@ fn template(decl: &ast::DataDecl, module: u32) -> Result<Value, LoadError> {
 }
 
 /// Loads the modules of one task against the shared persistent table (which it extends).
-pub fn load(modules: &[ast::Module], env: &Environment, pers: &mut PersTable) -> Result<Program, LoadError> {
+pub fn load(modules: &[&ast::Module], env: &Environment, pers: &mut PersTable) -> Result<Program, LoadError> {
     let mut task_index: HashMap<String, u32> = HashMap::new();
     let mut module_local: HashMap<(u32, String), u32> = HashMap::new();
     let mut task_data = Vec::new();

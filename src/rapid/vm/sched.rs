@@ -150,7 +150,7 @@ pub struct Outcome {
 type TaskFut<'a> = Pin<Box<dyn Future<Output = (Task<'a>, Result<Flow, Fault>)> + 'a>>;
 
 /// A load error as a diagnostic.
-pub fn load_error(e: LoadError, modules: &[ast::Module], task: &str) -> VmError {
+pub fn load_error(e: LoadError, modules: &[&ast::Module], task: &str) -> VmError {
     let place = |m: u32, pos: Pos| Place { module: modules.get(m as usize).map(|x| x.name.text.clone()).unwrap_or_default(), pos, routine: None, task: Some(task.to_string()), span: Default::default(), origin: None };
     match e {
         LoadError::Unknown(i, m) => VmError::UnknownName { name: i.text.clone(), at: place(m, i.pos), location: Default::default() },
@@ -190,14 +190,11 @@ pub fn run(setup: &Setup, modules: &[ast::Module], ctl: &mut dyn super::world::P
             return Err(VmError::Setup { message: format!("task `{}` has no module to run", t.name), hint: "give every task its modules".into() });
         }
         let prog = match programs.get(&t.modules) {
-            Some(p) => {
-                // the same modules in another task: its persistents join the shared table
-                let ms: Vec<ast::Module> = t.modules.iter().map(|m| modules[*m].clone()).collect();
-                load::load(&ms, &env, &mut pers).map_err(|e| load_error(e, &ms, &t.name))?;
-                p.clone()
-            }
+            // The same modules in another task: the same program, whose persistents are in
+            // the shared table already (they are shared by name).
+            Some(p) => p.clone(),
             None => {
-                let ms: Vec<ast::Module> = t.modules.iter().map(|m| modules[*m].clone()).collect();
+                let ms: Vec<&ast::Module> = t.modules.iter().map(|m| &modules[*m]).collect();
                 let p = Rc::new(load::load(&ms, &env, &mut pers).map_err(|e| load_error(e, &ms, &t.name))?);
                 programs.insert(t.modules.clone(), p.clone());
                 p

@@ -119,6 +119,19 @@ pub struct TpMessage {
     pub text: String,
 }
 
+/// The identity of a clock datum (`ClkStart k`), by where the data lives: a task's data
+/// slot, a shared persistent, or a routine local of a task (a local clock is a new datum per
+/// routine).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ClockKey {
+    /// Task index and task data slot.
+    Task(usize, u32),
+    /// Shared persistent slot.
+    Pers(u32),
+    /// Task index, local slot and routine.
+    Local(usize, u32, u32),
+}
+
 /// The shared world of one run.
 pub struct World<'c> {
     /// The controller.
@@ -137,7 +150,7 @@ pub struct World<'c> {
     /// Digital output values by handle.
     pub outputs: HashMap<u64, f64>,
     /// Clocks: running since (time), accumulated seconds.
-    pub clocks: HashMap<String, (Option<f64>, f64)>,
+    pub clocks: HashMap<ClockKey, (Option<f64>, f64)>,
     /// Booked error numbers and their variable names.
     pub booked: Vec<(i64, String)>,
     /// FlexPendant messages.
@@ -272,8 +285,8 @@ impl<'c> World<'c> {
     }
 
     /// Seconds on a clock.
-    pub fn clock_read(&self, key: &str) -> f64 {
-        match self.clocks.get(key) {
+    pub fn clock_read(&self, key: ClockKey) -> f64 {
+        match self.clocks.get(&key) {
             Some((Some(since), acc)) => acc + (self.time() - since),
             Some((None, acc)) => *acc,
             None => 0.0,
