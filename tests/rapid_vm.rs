@@ -433,3 +433,75 @@ ENDMODULE
     assert!(o.error.is_none(), "{:?}", o.error);
     assert_eq!(var(&o, 0, 0), 11.0);
 }
+
+/// The numeric fast paths give what the general evaluation gives, errors included: each
+/// statement here is evaluated once through them and once as data the fast path does not
+/// take (a record component, a function call), and the two results must agree.
+#[test]
+fn numeric_fast_paths_agree_with_the_general_evaluation() {
+    let m = "MODULE M
+  VAR num a{3} := [1.5, -2, 4];
+  VAR pos p := [1.5, -2, 4];
+  VAR num fast := 0;
+  VAR num slow := 0;
+  VAR num idx := 2;
+  VAR num bad := 0;
+  VAR num divz := 0;
+  VAR num oob := 0;
+  VAR bool both := FALSE;
+  VAR pos q := [0, 0, 0];
+  PROC main()
+    fast := a{1} * a{idx} + Abs(a{2}) / a{3} - -a{1};
+    slow := p.x * p.y + Abs(p.y) / p.z - -p.x;
+    both := a{1} < a{3} AND NOT (a{2} >= a{1}) AND (a{2} <= -2 OR a{3} > 10);
+    ! pos arithmetic and assignment take the general path
+    q := p + p * 2;
+    ! errors: division by zero, an index out of bounds, a fractional index
+    divz := a{1} / (a{2} + 2);
+    oob := a{4};
+    bad := a{1.5};
+  ERROR
+    IF ERRNO = ERR_DIVZERO THEN
+      divz := -1;
+      TRYNEXT;
+    ENDIF
+    IF ERRNO = ERR_OUTOFBND THEN
+      IF oob = 0 THEN
+        oob := -1;
+      ELSE
+        bad := -1;
+      ENDIF
+      TRYNEXT;
+    ENDIF
+  ENDPROC
+ENDMODULE
+";
+    let o = one(m, &["fast", "slow", "both", "q", "divz", "oob", "bad"]);
+    assert!(o.error.is_none(), "{:?}", o.error);
+    let expected = 1.5 * -2.0 + 2.0 / 4.0 + 1.5;
+    assert_eq!(var(&o, 0, 0), expected);
+    assert_eq!(var(&o, 0, 1), expected);
+    assert_eq!(o.tasks[0].vars[2].as_ref().and_then(Value::bool), Some(true));
+    let q = o.tasks[0].vars[3].as_ref().and_then(skillc::rapid::vm::value::nums).expect("a pos");
+    assert_eq!(q, vec![4.5, -6.0, 12.0]);
+    assert_eq!(var(&o, 0, 4), -1.0, "division by zero raised ERR_DIVZERO");
+    assert_eq!(var(&o, 0, 5), -1.0, "a{{4}} raised ERR_OUTOFBND");
+    assert_eq!(var(&o, 0, 6), -1.0, "a{{1.5}} raised ERR_OUTOFBND");
+}
+
+/// A number assigned to data of another type is refused as before, though numbers take
+/// a fast path to numeric data.
+#[test]
+fn a_number_assigned_to_a_record_is_still_an_error() {
+    let m = "MODULE M
+  VAR pos p := [0, 0, 0];
+  VAR num a{2} := [1, 2];
+  PROC main()
+    p := a{1} + a{2};
+  ENDPROC
+ENDMODULE
+";
+    let o = one(m, &[]);
+    let e = o.error.map(|e| e.to_string()).unwrap_or_default();
+    assert!(e.contains("assignment of"), "{e}");
+}
