@@ -183,8 +183,14 @@ impl<'s> Printer<'s> {
                 break;
             }
             self.next += 1;
-            self.indent();
             let text = self.comment_text(&c);
+            // Inside a run, as a comment line of the run (as `leading` does), so that
+            // formatting the output again, where it is a comment line, gives the same.
+            if let Some(kind) = self.run.last().filter(|_| self.run_depth == self.depth).map(|r| r.kind) {
+                self.run.push(Row::comment_line(kind, text));
+                continue;
+            }
+            self.indent();
             self.out.push_str(&text);
             self.newline();
         }
