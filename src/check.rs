@@ -20,7 +20,7 @@ mod rules;
 mod tests;
 
 pub use error::CheckError;
-pub use roots::Consequence;
+pub use roots::{Cause, Consequence};
 
 use crate::ir::{NodeId, Part, SkillTemplate, StateId, StateKind, TemplateState};
 

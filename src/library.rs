@@ -124,33 +124,11 @@ fn apply_lints(lints: &[crate::ir::Lint], e: FrontendError) -> Option<FrontendEr
     }
 }
 
-/// A checker diagnostic of a skill in which an item was skipped for a syntax error: the net
-/// the checker saw lacks that item, so what it finds is most likely a consequence. Only the
-/// first such diagnostic per skill is kept, pointing back at the syntax error.
-#[derive(Debug, Clone, Error)]
-#[error("{inner} (probably a consequence of the syntax error above)")]
-pub struct Consequence {
-    /// The checker's diagnostic.
-    pub inner: CheckError,
-    /// The syntax error's primary span.
-    pub root: crate::span::Span,
-}
-
-impl Diagnostic for Consequence {
-    fn code<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
-        self.inner.code()
-    }
-    fn severity(&self) -> Option<miette::Severity> {
-        self.inner.severity()
-    }
-    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
-        Some(Box::new("fix the syntax error first: the item it skipped is missing from the net checked here, and further follow-on diagnostics are not shown"))
-    }
-    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
-        let root = miette::LabeledSpan::new_with_span(Some("the syntax error".into()), self.root);
-        Some(Box::new(self.inner.labels().into_iter().flatten().chain(std::iter::once(root))))
-    }
-}
+/// A checker diagnostic of a skill in which an item was skipped for a syntax error (cause
+/// [`crate::check::Cause::Syntax`]): the net the checker saw lacks that item, so what it
+/// finds is most likely a consequence. Only the first such diagnostic per skill is kept,
+/// pointing back at the syntax error.
+pub use crate::check::Consequence;
 
 /// A diagnostic and the source its spans point into.
 #[derive(Debug, Clone)]
@@ -237,7 +215,7 @@ impl Compiled {
                     (part.is_none() || !t.is_composite()) && apply_lints(&t.meta.lints, FrontendError::Check(e.clone())).is_some()
                 });
                 if let Some((_, e)) = first {
-                    out.push(Diag { source: s.source, error: FrontendError::Consequence(Box::new(Consequence { inner: e, root })) });
+                    out.push(Diag { source: s.source, error: FrontendError::Consequence(Box::new(Consequence { inner: e, cause: crate::check::Cause::Syntax, root, hidden: 0 })) });
                 }
                 continue;
             }

@@ -10,15 +10,27 @@ use thiserror::Error;
 use super::CheckError;
 use crate::span::Span;
 
-/// A checker diagnostic that follows from another one of the same part, shown once and
-/// pointing back at its cause.
+/// What a [`Consequence`] follows from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Cause {
+    /// Another checker diagnostic of the same part: its code, without `skillc::check::`.
+    Rule(String),
+    /// A syntax error in the same skill, for which an item was skipped.
+    Syntax,
+}
+
+/// A checker diagnostic that follows from another diagnostic of the same skill, shown once
+/// and pointing back at its cause.
 #[derive(Debug, Clone, Error)]
-#[error("{inner} (a consequence of `{root_code}` above)")]
+#[error("{inner} ({})", match &self.cause {
+    Cause::Rule(code) => format!("a consequence of `{code}` above"),
+    Cause::Syntax => "probably a consequence of the syntax error above".to_string(),
+})]
 pub struct Consequence {
     /// The follow-on diagnostic.
     pub inner: CheckError,
-    /// The cause's code, without the `skillc::check::` prefix.
-    pub root_code: String,
+    /// What it follows from.
+    pub cause: Cause,
     /// The cause's primary span.
     pub root: Span,
     /// Further follow-ons that are not shown.
@@ -33,18 +45,27 @@ impl Diagnostic for Consequence {
         self.inner.severity()
     }
     fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
-        let more = match self.hidden {
-            0 => String::new(),
-            1 => "; 1 more follow-on diagnostic is not shown".to_string(),
-            n => format!("; {n} more follow-on diagnostics are not shown"),
-        };
-        Some(Box::new(format!("fix `{}` first: this follows from it{more}", self.root_code)))
+        Some(Box::new(match &self.cause {
+            Cause::Syntax => "fix the syntax error first: the item it skipped is missing from the net checked here, and further follow-on diagnostics are not shown".to_string(),
+            Cause::Rule(code) => {
+                let more = match self.hidden {
+                    0 => String::new(),
+                    1 => "; 1 more follow-on diagnostic is not shown".to_string(),
+                    n => format!("; {n} more follow-on diagnostics are not shown"),
+                };
+                format!("fix `{code}` first: this follows from it{more}")
+            }
+        }))
     }
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
         let inner: Vec<miette::LabeledSpan> = self.inner.labels().into_iter().flatten().collect();
         // The cause is labelled unless it is one of the follow-on's own places.
         let shown = inner.iter().any(|l| l.offset() == self.root.start && l.len() == self.root.end - self.root.start);
-        let root = (!shown).then(|| miette::LabeledSpan::new_with_span(Some("the cause".into()), self.root));
+        let name = match self.cause {
+            Cause::Syntax => "the syntax error",
+            Cause::Rule(_) => "the cause",
+        };
+        let root = (!shown).then(|| miette::LabeledSpan::new_with_span(Some(name.into()), self.root));
         Some(Box::new(inner.into_iter().chain(root)))
     }
 }
@@ -100,7 +121,7 @@ pub(super) fn consolidate(out: &mut Vec<CheckError>) {
         let root_code = root.code().map(|c| c.to_string()).unwrap_or_default();
         rest.push(CheckError::Consequence(Box::new(Consequence {
             inner: first.clone(),
-            root_code: root_code.trim_start_matches("skillc::check::").to_string(),
+            cause: Cause::Rule(root_code.trim_start_matches("skillc::check::").to_string()),
             root: primary(&root),
             hidden: more.len(),
         })));
