@@ -106,6 +106,7 @@ mod report;
 mod lsp;
 mod run;
 mod run_rapid;
+mod sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -162,6 +163,10 @@ pub enum Command {
     Report(report::ReportArgs),
     /// Link a plan and execute it on the simulated controller.
     Run(run::Args),
+    /// Run a plan many times with varied poses, stiffness, friction, noise, latency and
+    /// faults; the success rate, failures by cause, retries and cycle times (`merge` joins
+    /// shards).
+    Sweep(sweep::Args),
 }
 
 /// How diagnostics are printed.
@@ -281,6 +286,7 @@ pub fn main() -> ExitCode {
         Command::Plot(a) => Some(&a.lib),
         Command::Run(a) => Some(&a.lib),
         Command::Report(a) => Some(&a.run.lib),
+        Command::Sweep(a) if a.command.is_none() => Some(&a.lib),
         _ => None,
     };
     if let Some(a) = lib_args {
@@ -296,6 +302,7 @@ pub fn main() -> ExitCode {
         Command::Plot(a) => a.lib.format,
         Command::Run(a) => a.lib.format,
         Command::Report(a) => a.run.lib.format,
+        Command::Sweep(a) => sweep::format(a),
         _ => Format::Human,
     } == Format::Json;
     if json {
@@ -319,6 +326,7 @@ fn dispatch(command: Command) -> ExitCode {
         Command::Plot(a) => plot::run(&a),
         Command::Report(a) => report::run(&a),
         Command::Run(a) => run::run(&a),
+        Command::Sweep(a) => sweep::run(&a),
     }
 }
 

@@ -20,6 +20,7 @@ pub const STAGES: &[&[(&str, &str)]] = &[
     crate::rapid::vm::error::EXPLANATIONS,
     crate::fmt::EXPLANATIONS,
     crate::interp::EXPLANATIONS,
+    crate::sweep::EXPLANATIONS,
 ];
 
 /// Every (code, explanation), in pipeline order.

@@ -671,9 +671,11 @@ impl<C: Controller> Engine<'_, '_, C> {
         let at = (act.skill, act.part, act.state);
         if let Some(ti) = out.fired {
             let Some(t) = cp.transitions.get(ti).copied() else { return };
+            let fired = Fired::Transition { index: t.index };
             if self.rows {
-                self.trace.row(&trace_row(now, a, at, &sample, &out, Some(Fired::Transition { index: t.index })));
+                self.trace.row(&trace_row(now, a, at, &sample, &out, Some(fired)));
             }
+            self.trace.fired(a, at, fired);
             self.fire(a, &t, now);
             return;
         }
@@ -703,6 +705,7 @@ impl<C: Controller> Engine<'_, '_, C> {
             if self.rows {
                 self.trace.row(&trace_row(now, a, at, &sample, &out, Some(Fired::Error { cause: c })));
             }
+            self.trace.fired(a, at, Fired::Error { cause: c });
             let exhausted = out.exhausted.and_then(|i| cp.transitions.get(i)).map(|t| t.index);
             let waited = match c {
                 Cause::Timeout | Cause::MotionEnded => {

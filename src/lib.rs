@@ -33,3 +33,4 @@ pub mod report;
 pub mod sim;
 pub mod span;
 pub mod suggest;
+pub mod sweep;

@@ -130,16 +130,91 @@ pub(super) fn simulator(args: &Args, program: &Program) -> Result<Simulator, Exi
     simulator_for(args, program, &cell)
 }
 
+/// The simulator options `skillc run` and `skillc sweep` share, borrowed from either's
+/// arguments.
+pub(super) struct SimOptions<'a> {
+    /// The plan (its directory holds the default scene).
+    pub plan: &'a Path,
+    /// `--scene`.
+    pub scene: Option<&'a Path>,
+    /// `--seed`.
+    pub seed: Option<u64>,
+    /// `--fault` specs.
+    pub fault: &'a [String],
+    /// `--latency`, ms.
+    pub latency: Option<f64>,
+    /// `--cycle`, ms.
+    pub cycle: Option<f64>,
+    /// `--payload`, kg.
+    pub payload: Option<f64>,
+    /// `--force-source`.
+    pub force_source: Option<ForceSourceArg>,
+    /// `--filter`, cycles.
+    pub filter: usize,
+    /// The RAPID engine runs the module on the controller: no link latency, sensor readings.
+    pub on_controller: bool,
+    /// Diagnostic format.
+    pub format: super::Format,
+}
+
+impl Args {
+    /// The simulator options of `skillc run`.
+    pub(super) fn sim_options(&self) -> SimOptions<'_> {
+        SimOptions {
+            plan: &self.plan,
+            scene: self.scene.as_deref(),
+            seed: self.seed,
+            fault: &self.fault,
+            latency: self.latency,
+            cycle: self.cycle,
+            payload: self.payload,
+            force_source: self.force_source,
+            filter: self.filter,
+            on_controller: self.rapid.engine == super::run_rapid::Engine::Rapid,
+            format: self.lib.format,
+        }
+    }
+}
+
+/// A scene and simulator settings read and checked: what the simulator of a run, or every
+/// simulator of a sweep, is built from.
+pub(super) struct SimSetup {
+    /// The settings (arms, joint models, seed, latency, `--fault`s).
+    pub config: SimConfig,
+    /// The scene (default: free space).
+    pub scene: Scene,
+    /// Where the scene is (or would be), for diagnostics.
+    pub scene_path: PathBuf,
+    /// Its text (empty: free space).
+    pub scene_text: String,
+    /// True when a scene file was read.
+    pub scene_read: bool,
+}
+
 /// The simulator for `program`: its arms start at the program's home poses, the scene
 /// overrides, the command line overrides both; the cell's 7-DOF arms with a base get joint
 /// models, and the force source `args` and the cell ask for.
 pub(super) fn simulator_for(args: &Args, program: &Program, cell: &Cell) -> Result<Simulator, ExitCode> {
-    let format = args.lib.format;
-    let (scene_path, explicit) = match &args.scene {
-        Some(p) => (p.clone(), true),
-        None => (args.plan.parent().unwrap_or(Path::new(".")).join("scene.toml"), false),
+    let o = args.sim_options();
+    let setup = sim_setup(&o, program, cell)?;
+    let mut sim = build_simulator(&o, &setup)?;
+    attach_force_source(args, cell, &mut sim)?;
+    if args.log_joints.is_some() {
+        sim.record_joints();
+    }
+    Ok(sim)
+}
+
+/// Reads the scene and builds the settings from it and the command line; problems are
+/// printed.
+pub(super) fn sim_setup(o: &SimOptions<'_>, program: &Program, cell: &Cell) -> Result<SimSetup, ExitCode> {
+    let format = o.format;
+    let (scene_path, explicit) = match o.scene {
+        Some(p) => (p.to_path_buf(), true),
+        None => (o.plan.parent().unwrap_or(Path::new(".")).join("scene.toml"), false),
     };
-    let (scene, scene_text) = if explicit || scene_path.is_file() {
+    let scene_read = explicit || scene_path.is_file();
+    let (scene, scene_text) = if scene_read {
         let text = read_text(&scene_path)?;
         match Scene::parse(&text) {
             Ok(s) => (s, text),
@@ -156,29 +231,29 @@ pub(super) fn simulator_for(args: &Args, program: &Program, cell: &Cell) -> Resu
     let defaults = SimConfig::default();
     let arms = interp::sim_arms(program);
     let mut config = SimConfig { arms, ..defaults }.with_scene(&scene);
-    if let Some(ms) = args.cycle {
+    if let Some(ms) = o.cycle {
         if !(ms.is_finite() && ms > 0.0) {
             errln!("error: --cycle must be a positive number of milliseconds, got {ms}");
             return Err(ExitCode::from(EXIT_USAGE));
         }
         config.cycle = ms / 1000.0;
     }
-    if let Some(s) = args.seed {
+    if let Some(s) = o.seed {
         config.seed = s;
     }
     // A RAPID module runs on the controller: no link between it and the arms to delay.
-    let on_controller = args.rapid.engine == super::run_rapid::Engine::Rapid;
-    if on_controller && (args.latency.is_some() || args.fault.iter().any(|f| f.starts_with("latency"))) {
+    let on_controller = o.on_controller;
+    if on_controller && (o.latency.is_some() || o.fault.iter().any(|f| f.starts_with("latency"))) {
         errln!("note: --engine rapid runs on the controller: link latency does not apply to it");
     }
-    if let Some(ms) = args.latency.filter(|_| !on_controller) {
+    if let Some(ms) = o.latency.filter(|_| !on_controller) {
         if !(ms.is_finite() && ms >= 0.0) {
             errln!("error: --latency must be a non-negative number of milliseconds, got {ms}");
             return Err(ExitCode::from(EXIT_USAGE));
         }
         config.latency = config.latency_cycles(ms / 1000.0);
     }
-    if let Some(kg) = args.payload {
+    if let Some(kg) = o.payload {
         if !(kg.is_finite() && kg >= 0.0) {
             errln!("error: --payload must be a non-negative mass in kg, got {kg}");
             return Err(ExitCode::from(EXIT_USAGE));
@@ -188,12 +263,12 @@ pub(super) fn simulator_for(args: &Args, program: &Program, cell: &Cell) -> Resu
         .into_iter()
         .filter(|j| config.arms.iter().any(|a| a.name == j.unit))
         .map(|mut j| {
-            j.payload = args.payload.unwrap_or(0.0);
+            j.payload = o.payload.unwrap_or(0.0);
             j
         })
         .collect();
     let mut bad = false;
-    for spec in args.fault.iter().filter(|f| !(on_controller && f.starts_with("latency"))) {
+    for spec in o.fault.iter().filter(|f| !(on_controller && f.starts_with("latency"))) {
         match spec.parse::<Fault>() {
             Ok(f) => config.faults.push(f),
             Err(e) => {
@@ -206,7 +281,16 @@ pub(super) fn simulator_for(args: &Args, program: &Program, cell: &Cell) -> Resu
         errln!("fault syntax: {}", skillc::sim::fault::FAULT_SYNTAX);
         return Err(ExitCode::from(EXIT_USAGE));
     }
-    let mut sim = Simulator::new(config, &scene).map_err(|errs| {
+    Ok(SimSetup { config, scene, scene_path, scene_text, scene_read })
+}
+
+/// Builds the simulator of `setup`; problems are printed (a `--fault` naming no part, latch
+/// or arm of the scene against the option's text).
+pub(super) fn build_simulator(o: &SimOptions<'_>, setup: &SimSetup) -> Result<Simulator, ExitCode> {
+    let format = o.format;
+    let scene_path = &setup.scene_path;
+    let scene_text = &setup.scene_text;
+    Simulator::new(setup.config.clone(), &setup.scene).map_err(|errs| {
         // A fault given with --fault that names no part, latch or arm of the scene is shown
         // against the option's text, not at the top of the scene file.
         let (cli, in_scene): (Vec<&skillc::sim::SimError>, Vec<&skillc::sim::SimError>) = errs.iter().partition(|e| {
@@ -215,48 +299,66 @@ pub(super) fn simulator_for(args: &Args, program: &Program, cell: &Cell) -> Resu
         let mut shown = Vec::new();
         for e in cli {
             let skillc::sim::SimError::InvalidFault { spec: kind, .. } = e else { continue };
-            let given = args.fault.iter().find(|f| f.split(':').next() == Some(kind.as_str()) && !shown.contains(f));
+            let given = o.fault.iter().find(|f| f.split(':').next() == Some(kind.as_str()) && !shown.contains(f));
             match given {
                 Some(spec) => {
                     shown.push(spec);
                     report_file(&[e as &dyn Diagnostic], "--fault", spec, format);
                 }
                 None => {
-                    report_file(&[e as &dyn Diagnostic], &scene_path.display().to_string(), &scene_text, format);
+                    report_file(&[e as &dyn Diagnostic], &scene_path.display().to_string(), scene_text, format);
                 }
             }
         }
         if !in_scene.is_empty() {
             let d: Vec<&dyn Diagnostic> = in_scene.iter().map(|e| *e as &dyn Diagnostic).collect();
-            report_file(&d, &scene_path.display().to_string(), &scene_text, format);
+            report_file(&d, &scene_path.display().to_string(), scene_text, format);
         }
         ExitCode::from(1)
-    })?;
-    attach_force_source(args, cell, &mut sim)?;
-    if args.log_joints.is_some() {
-        sim.record_joints();
-    }
-    Ok(sim)
+    })
 }
 
 /// The force source `args` and the cell ask for: with `estimated`, every arm gets the
 /// calibrated estimator (its calibration from the cell, or the nominal one with a note).
 pub fn attach_force_source(args: &Args, cell: &Cell, sim: &mut Simulator) -> Result<(), ExitCode> {
-    let source = args.force_source.unwrap_or(match cell.force_source {
+    let o = args.sim_options();
+    let arms = estimators(&o, cell, sim)?;
+    attach_estimators(sim, &arms, o.filter).map_err(|e| {
+        err!("{}", diagnostic::render(&e, "cell", ""));
+        ExitCode::from(1)
+    })
+}
+
+/// The force source of a run: `--force-source`, else the cell's.
+pub(super) fn force_source(o: &SimOptions<'_>, cell: &Cell) -> ForceSourceArg {
+    o.force_source.unwrap_or(match cell.force_source {
         CellForceSource::Estimated => ForceSourceArg::Estimated,
         CellForceSource::FtSensor | CellForceSource::None => ForceSourceArg::Sensor,
-    });
+    })
+}
+
+/// The estimator of one arm, made once and copied into every simulator that needs it.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct ArmEstimator {
+    unit: UnitId,
+    estimator: skillc::estimate::Estimator,
+    base: skillc::controller::Pose,
+}
+
+/// The estimators of `sim`'s arms when forces are estimated (none with the sensor, or under
+/// the RAPID engine); notes and problems are printed.
+pub(super) fn estimators(o: &SimOptions<'_>, cell: &Cell, sim: &Simulator) -> Result<Vec<ArmEstimator>, ExitCode> {
     // Under the RAPID engine the module reads the F/T sensor through its analog inputs, or
     // estimates from the motor torques itself: the simulator's readings stay the sensor's.
-    if source == ForceSourceArg::Sensor || args.rapid.engine == super::run_rapid::Engine::Rapid {
-        return Ok(());
+    if force_source(o, cell) == ForceSourceArg::Sensor || o.on_controller {
+        return Ok(Vec::new());
     }
-    if args.filter == 0 || args.filter > skillc::sim::estimated::MAX_WINDOW {
-        errln!("error: --filter must be 1..={} cycles, got {}", skillc::sim::estimated::MAX_WINDOW, args.filter);
+    if o.filter == 0 || o.filter > skillc::sim::estimated::MAX_WINDOW {
+        errln!("error: --filter must be 1..={} cycles, got {}", skillc::sim::estimated::MAX_WINDOW, o.filter);
         return Err(ExitCode::from(EXIT_USAGE));
     }
-    let units: Vec<String> = sim.units().to_vec();
-    for (i, unit) in units.iter().enumerate() {
+    let mut out = Vec::new();
+    for (i, unit) in sim.units().iter().enumerate() {
         let Some(joints) = sim.joint_arm(UnitId(i)) else {
             let e = skillc::sim::SimError::NoJointModel { arm: unit.clone(), location: Default::default() };
             err!("{}", diagnostic::render(&e, "cell", ""));
@@ -283,10 +385,15 @@ pub fn attach_force_source(args: &Args, cell: &Cell, sim: &mut Simulator) -> Res
                 return Err(ExitCode::from(1));
             }
         };
-        if let Err(e) = sim.set_force_source(UnitId(i), Box::new(EstimatedForce::new(estimator, &base, args.filter))) {
-            err!("{}", diagnostic::render(&e, "cell", ""));
-            return Err(ExitCode::from(1));
-        }
+        out.push(ArmEstimator { unit: UnitId(i), estimator, base });
+    }
+    Ok(out)
+}
+
+/// Gives each arm of `arms` its estimated force source, averaging `filter` cycles.
+pub(super) fn attach_estimators(sim: &mut Simulator, arms: &[ArmEstimator], filter: usize) -> Result<(), skillc::sim::SimError> {
+    for a in arms {
+        sim.set_force_source(a.unit, Box::new(EstimatedForce::new(a.estimator, &a.base, filter)))?;
     }
     Ok(())
 }

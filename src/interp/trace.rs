@@ -93,6 +93,11 @@ pub trait TraceSink {
     }
     /// A skill finished (reached a goal, or ended on an error).
     fn skill_finished(&mut self, _report: &SkillReport) {}
+    /// A transition fired, or the error path was taken, on arm `arm` at `(skill, part,
+    /// state)` (the state left). Called whether or not the sink wants rows: a sweep keeps
+    /// only what decided how a skill ended, and building every row for that would cost
+    /// each cycle.
+    fn fired(&mut self, _arm: usize, _at: (usize, usize, usize), _fired: Fired) {}
 }
 
 /// Discards everything.
