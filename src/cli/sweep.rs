@@ -275,17 +275,21 @@ fn sweep_inner(args: &Args) -> Result<ExitCode, ExitCode> {
             err!("\r{n}/{total} runs");
         }
     };
+    let pool = match args.threads {
+        Some(n) => Some(rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| {
+            errln!("error: cannot start {n} threads: {e}");
+            ExitCode::from(EXIT_USAGE)
+        })?),
+        None => None,
+    };
+    let threads = pool.as_ref().map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
+    let slice = if scope == (0..args.runs) { String::new() } else { format!(" ({}..{} of {})", scope.start, scope.end, args.runs) };
+    errln!("running {total} runs{slice} on {threads} thread{}; Ctrl-C stops and writes what is done", if threads == 1 { "" } else { "s" });
     let started = Instant::now();
     let execute = || runner.execute(scope.clone(), &CANCEL, &tick, &make);
-    let (records, threads) = match args.threads {
-        Some(n) => {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| {
-                errln!("error: cannot start {n} threads: {e}");
-                ExitCode::from(EXIT_USAGE)
-            })?;
-            (pool.install(execute), n)
-        }
-        None => (execute(), rayon::current_num_threads()),
+    let records = match &pool {
+        Some(p) => p.install(execute),
+        None => execute(),
     };
     let secs = started.elapsed().as_secs_f64();
     if show {
