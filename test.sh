@@ -14,6 +14,11 @@ command -v npm >/dev/null || missing+=(nodejs npm)
 # python3 with venv makes the virtual environment for rapidchecker (RAPID module checks).
 python3 -c "import venv, ensurepip" 2>/dev/null || missing+=(python3 python3-venv)
 command -v chromium >/dev/null || missing+=(chromium)
+# slurm-wlm and munge: tests/sweep_slurm.rs starts a single-node Slurm cluster (the daemons
+# live in /usr/sbin, which a non-root PATH may leave out).
+have() { command -v "$1" >/dev/null || [ -x "/usr/sbin/$1" ]; }
+{ have slurmctld && have slurmd && have sbatch; } || missing+=(slurm-wlm)
+have munged || missing+=(munge)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "installing ${missing[*]}"
   $SUDO apt-get update -qq
