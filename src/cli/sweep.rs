@@ -371,7 +371,7 @@ fn emit(summary: &Summary, records: &[RunRecord], out: &Outputs<'_>) -> Result<(
             })?);
             lines.push('\n');
         }
-        super::write_output(Some(path), lines.trim_end())?;
+        write_exact(path, &lines)?;
     }
     if let Some(path) = out.report {
         super::write_output(Some(path), sweep::html::render(summary, records).trim_end())?;
@@ -381,6 +381,20 @@ fn emit(summary: &Summary, records: &[RunRecord], out: &Outputs<'_>) -> Result<(
         Format::Human => out!("{}", table::render(summary)),
     }
     Ok(())
+}
+
+/// Writes exactly `text` to `path`, atomically ([`super::write_output`] adds a newline, which
+/// would make the JSON lines of an empty sweep one blank line).
+fn write_exact(path: &Path, text: &str) -> Result<(), ExitCode> {
+    use std::io::Write as _;
+    let result = skillc::output::temp_for(path).and_then(|mut f| {
+        f.write_all(text.as_bytes())?;
+        f.persist(path).map(|_| ()).map_err(|e| e.error)
+    });
+    result.map_err(|e| {
+        errln!("error: cannot write `{}`: {e}", path.display());
+        ExitCode::from(EXIT_USAGE)
+    })
 }
 
 /// `skillc sweep merge`.
