@@ -1,5 +1,5 @@
 //! Sweep throughput: runs of the example plan per second through the sweep core (the plan
-//! linked once, each run's variation drawn, its simulator built and the program run), with
+//! linked once, each run's seed and draw made, its simulator built and the program run), with
 //! the ideal F/T sensor and with forces estimated from the motor torques, on one thread and
 //! on every core. Linking and process start are not included; BENCHMARKS.md, section
 //! "Sweeps", has the whole-process figures of `skillc sweep --runs 200`.
@@ -27,8 +27,11 @@ fn sweeps(c: &mut Criterion) {
     let program = example();
     let scene = Scene::parse(SCENE).expect("scene");
     let cell = skillc::cell::Cell::default_dual_arm();
-    let vary: Vec<Vary> = ["pose:PCB2:0.2", "latch:*:0.2", "noise:0.3"].iter().map(|s| s.parse().expect("spec")).collect();
-    let rates: Vec<FaultRate> = vec!["missing_part:PCB3:0.1".parse().expect("spec")];
+    // Nothing varied: every run is a whole successful run of the example, so the figure is
+    // the cost of a run (a varied sweep whose runs fail early is cheaper per run). The
+    // drawing itself is a few dozen random numbers per run.
+    let vary: Vec<Vary> = Vec::new();
+    let rates: Vec<FaultRate> = Vec::new();
     let mut g = c.benchmark_group("sweep");
     g.sample_size(10);
     g.throughput(Throughput::Elements(RUNS));
@@ -43,7 +46,9 @@ fn sweeps(c: &mut Criterion) {
             .map(|i| {
                 let j = base.joint_arm(UnitId(i)).expect("joint model");
                 let model = j.config().model.clone();
-                (UnitId(i), nominal_calibration(&model).estimator(&model).expect("estimator"), j.config().base)
+                // The cell's calibration, as `skillc sweep` uses it (nominal when there is none).
+                let calibration = cell.arm(&units[i]).and_then(|a| a.calibration.as_ref()).and_then(|c| c.to_calibration()).unwrap_or_else(|| nominal_calibration(&model));
+                (UnitId(i), calibration.estimator(&model).expect("estimator"), j.config().base)
             })
             .collect();
         let variation = sweep::resolve(&vary, &rates, &scene, &Context { cycle: config.cycle, latency: config.latency, units: &units }).expect("resolves");
@@ -57,6 +62,8 @@ fn sweeps(c: &mut Criterion) {
         };
         let cancel = AtomicBool::new(false);
         let name = if estimated { "estimated" } else { "sensor" };
+        let check = runner.execute(0..RUNS, &cancel, &|| {}, &make);
+        assert!(check.iter().all(|r| r.outcome == sweep::Outcome::Success), "{name}: a run of the example failed: {:?}", check.iter().find(|r| r.outcome != sweep::Outcome::Success));
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
             g.bench_function(format!("{name}/{threads}_threads"), |b| b.iter(|| pool.install(|| runner.execute(0..RUNS, &cancel, &|| {}, &make))));

@@ -80,7 +80,7 @@ fn num(v: f64) -> String {
 }
 
 /// The success rate per bin of one quantity, as an SVG bar chart.
-fn rate_chart(key: &str, bins: &[Bin], id: usize) -> String {
+fn rate_chart(key: &str, bins: &[Bin], overall: f64, id: usize) -> String {
     let (w, h, left, bottom, top) = (320.0, 170.0, 36.0, 34.0, 10.0);
     let plot_w = w - left - 8.0;
     let plot_h = h - bottom - top;
@@ -110,6 +110,9 @@ fn rate_chart(key: &str, bins: &[Bin], id: usize) -> String {
         );
         let _ = write!(s, "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>", x + bw / 2.0, top + plot_h + 12.0, b.runs);
     }
+    // The sweep's overall rate, so a bin above or below it stands out.
+    let y = top + plot_h * (1.0 - overall);
+    let _ = write!(s, "<line class=\"overall\" x1=\"{left}\" y1=\"{y:.1}\" x2=\"{}\" y2=\"{y:.1}\" stroke=\"#1565c0\" stroke-dasharray=\"4 3\"/>", w - 8.0);
     let (first, last) = (bins.first().map_or(0.0, |b| b.lo), bins.last().map_or(0.0, |b| b.hi));
     let _ = write!(
         s,
@@ -209,9 +212,9 @@ pub fn render(summary: &Summary, records: &[RunRecord]) -> String {
     if keys.is_empty() {
         h.push_str("<p>Nothing was varied.</p>\n");
     } else {
-        h.push_str("<p>Runs binned by the drawn value; bar height is the bin's success rate, the number under it the bin's runs.</p>\n<div class=\"charts\">\n");
+        h.push_str("<p>Runs binned by the drawn value; bar height is the bin's success rate, the number under it the bin's runs, the dashed line the rate over all runs.</p>\n<div class=\"charts\">\n");
         for (i, k) in keys.keys().enumerate() {
-            let _ = writeln!(h, "<figure class=\"quantity\">{}<figcaption>{}</figcaption></figure>", rate_chart(k, &bins(records, k), i), xml_escape(k));
+            let _ = writeln!(h, "<figure class=\"quantity\">{}<figcaption>{}</figcaption></figure>", rate_chart(k, &bins(records, k), summary.success.rate, i), xml_escape(k));
         }
         h.push_str("</div>\n");
     }
@@ -219,7 +222,13 @@ pub fn render(summary: &Summary, records: &[RunRecord]) -> String {
         h.push_str("<h2>Failed runs</h2>\n<table id=\"failed\">\n<thead><tr><th>Run</th><th>Seed</th><th>Step</th><th>Skill</th><th>State</th><th>Transition</th><th>Goal</th><th>Drawn values</th></tr></thead>\n<tbody>\n");
         for f in summary.failed_runs.iter().take(LISTED) {
             let c = f.failure.as_ref();
-            let vals: Vec<String> = f.vary.iter().map(|(k, v)| format!("{}={}", xml_escape(k), num(*v))).collect();
+            // Faults the run did not have say nothing about it.
+            let vals: Vec<String> = f
+                .vary
+                .iter()
+                .filter(|(k, v)| !(k.starts_with("fault:") && **v == 0.0))
+                .map(|(k, v)| if k.starts_with("fault:") { xml_escape(k) } else { format!("{}={}", xml_escape(k), num(*v)) })
+                .collect();
             let _ = writeln!(
                 h,
                 "<tr><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
