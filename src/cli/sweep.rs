@@ -271,7 +271,7 @@ fn sweep_inner(args: &Args) -> Result<ExitCode, ExitCode> {
     let show = std::io::stderr().is_terminal();
     let tick = || {
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-        if show && (n == total || n % (total / 100).max(1) == 0) {
+        if show && (n == total || n.is_multiple_of((total / 100).max(1))) {
             err!("\r{n}/{total} runs");
         }
     };

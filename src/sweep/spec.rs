@@ -333,7 +333,8 @@ pub fn resolve(vary: &[Vary], rates: &[FaultRate], scene: &Scene, ctx: &Context<
                 VaryKind::Noise { sigma } => items.push(Item::Noise { sigma }),
                 VaryKind::Latency { max_ms } => {
                     let max_cycles = (max_ms / 1000.0 / ctx.cycle).round();
-                    if !(max_cycles + f64::from(ctx.latency) <= f64::from(MAX_LATENCY_CYCLES)) {
+                    // max_ms is finite (checked when parsed), so this comparison sees no NaN.
+                    if max_cycles + f64::from(ctx.latency) > f64::from(MAX_LATENCY_CYCLES) {
                         return Err(SweepError::InvalidValue {
                             option: "--vary",
                             spec: v.spec.clone(),

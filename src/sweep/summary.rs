@@ -223,7 +223,7 @@ pub fn summarize(sweep: &Identity, steps: &[StepInfo], scope: Range<u64>, record
     let mut failures: Vec<CauseCount> = causes.into_iter().map(|(cause, runs)| CauseCount { count: runs.len() as u64, cause, runs }).collect();
     // By step (run-level errors with no step last), most frequent first within a step; the
     // sort is stable, so ties keep the cause order of the map.
-    failures.sort_by(|a, b| (a.cause.step.is_none(), a.cause.step, std::cmp::Reverse(a.count)).cmp(&(b.cause.step.is_none(), b.cause.step, std::cmp::Reverse(b.count))));
+    failures.sort_by_key(|a| (a.cause.step.is_none(), a.cause.step, std::cmp::Reverse(a.count)));
     times.sort_by(f64::total_cmp);
     let cycle_time = (!times.is_empty()).then(|| CycleTime {
         runs: times.len() as u64,
