@@ -159,7 +159,10 @@ fn editing_the_module_changes_the_outcome() {
     let no_retry = rapid_run(&program, 1, &tilted, None, Some(&|t: &str| t.replacen("          RETRY;\n", "          RETURN;\n", 2)));
     let r = no_retry.report.skills.iter().find(|s| s.template == "Insert" && s.number == 2).expect("Insert 2");
     assert_eq!(r.result, SkillResult::Error, "without RETRY the net stops at its first retry");
-    assert!(r.retries < retries, "{} retries without RETRY, {retries} with", r.retries);
+    // The retry is counted when the net takes its retry transition, before the RETRY that
+    // is now a RETURN: one, where the unedited module takes three.
+    assert_eq!(r.retries, 1, "{} retries without RETRY, {retries} with", r.retries);
+    assert!(r.retries < retries);
     // A completion threshold of 5 N on Insert 1 (it completes at 0.8 N): the search never stops on it.
     let nominal = rapid_run(&program, 1, &[], None, None);
     assert_eq!(result_of(&nominal, "Insert", 1), SkillResult::Success);
