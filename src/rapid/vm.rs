@@ -12,6 +12,7 @@ pub mod eval;
 pub mod exec;
 mod fast;
 pub mod fc_turn;
+pub mod flat;
 pub mod instr;
 pub mod load;
 pub mod parse;
@@ -20,6 +21,7 @@ pub mod spindle;
 pub mod spiral;
 pub mod sync;
 pub mod value;
+pub mod waits;
 pub mod world;
 
 pub use error::VmError;

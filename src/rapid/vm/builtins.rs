@@ -54,6 +54,19 @@ pub enum Instr {
 }
 
 impl Instr {
+    /// True for an instruction that can suspend its task until a later controller cycle: a
+    /// move, a wait, a rendezvous, a gripper motion, and the Force Control instructions
+    /// (whose references run over cycles). The others complete within the statement.
+    pub fn waits(self) -> bool {
+        use Instr::*;
+        match self {
+            MoveL | MoveJ | MoveAbsJ | SearchL | WaitTime | WaitUntil | WaitSyncTask | SyncMoveOn | SyncMoveOff | WaitDI | GripIn | GripOut => true,
+            FcCalib | FcAct | FcDeact | FcRefForce | FcRefLine | FcRefSpiral | FcCondForce | FcRefStart | FcRefStop | FcCondWaitWhile | FcRefRot | FcCondTorque => true,
+            StopMove | StartMove | TestSignDefine | TestSignReset | SetDO | ClkReset | ClkStart | ClkStop | TPWrite | ErrWrite | BookErrNo | ResetRetryCount | ConfL | ConfJ
+            | SingArea | Stop | GripInit => false,
+        }
+    }
+
     /// The instruction called `key` (lowercase).
     pub fn named(key: &str) -> Option<Instr> {
         use Instr::*;

@@ -32,6 +32,10 @@ pub enum Expr {
     Comp(Box<Expr>, Box<str>),
     /// `e{i, ...}`.
     Index(Box<Expr>, Vec<Expr>),
+    /// `data{k}`: an element of a data name at a whole-number literal index (1-based), the
+    /// form of nearly every read of the background task, resolved when the program is
+    /// loaded so that a read is one look-up.
+    Elem(Root, u32),
     /// A call of a FUNC of the program.
     User(u32, Vec<Arg>),
     /// A built-in function.
@@ -51,6 +55,10 @@ pub struct PExpr {
     pub e: Expr,
     /// Where it is.
     pub pos: Pos,
+    /// Its flat code, compiled for the expressions a task may evaluate every cycle
+    /// (assigned values, IF and WHILE conditions) when they are arithmetic or truth
+    /// expressions (`flat`).
+    pub flat: Option<Box<super::flat::Code>>,
 }
 
 /// A resolved argument: positional, or optional by (lowercase) name.
@@ -129,6 +137,9 @@ pub enum StmtKind {
 pub struct Stmt {
     /// What it does.
     pub kind: StmtKind,
+    /// It may suspend the task (see `waits`): run as a future; otherwise it runs to its
+    /// end at once, without one.
+    pub waits: bool,
     /// Where it is.
     pub pos: Pos,
 }
@@ -167,6 +178,8 @@ pub struct Routine {
     pub body: Vec<Stmt>,
     /// The ERROR handler.
     pub error: Option<Vec<Stmt>>,
+    /// A call of it may suspend the task (a wait in it, its handler or a routine it calls).
+    pub waits: bool,
     /// Where it starts.
     pub pos: Pos,
 }

@@ -17,37 +17,56 @@ enum Key<'a> {
     Index(Vec<usize>),
 }
 
-/// The required and optional arguments of a built-in call.
+/// The required and optional arguments of a built-in call: a view of the call's argument
+/// list, without a list of its own (built-ins run every cycle in the background task, and
+/// most take one or two arguments).
 pub struct Args<'a> {
-    /// Required arguments in order.
-    pub req: Vec<&'a PExpr>,
-    /// Optional arguments: lowercase name and value (None for a switch).
-    pub opt: Vec<(&'a str, Option<&'a PExpr>)>,
+    args: &'a [Arg],
 }
 
 impl<'a> Args<'a> {
-    /// Splits `args`.
+    /// Views `args`.
     pub fn of(args: &'a [Arg]) -> Args<'a> {
-        let mut req = Vec::new();
-        let mut opt = Vec::new();
-        for a in args {
-            match &a.name {
-                None => req.extend(a.value.as_ref()),
-                Some(n) => opt.push((&**n, a.value.as_ref())),
-            }
-        }
-        Args { req, opt }
+        Args { args }
+    }
+
+    /// The required arguments in order (a required argument without a value cannot be
+    /// written, so each has one).
+    pub fn reqs(&self) -> impl Iterator<Item = &'a PExpr> + 'a {
+        self.args.iter().filter(|a| a.name.is_none()).filter_map(|a| a.value.as_ref())
+    }
+
+    /// Required argument `i` (0-based).
+    pub fn req(&self, i: usize) -> Option<&'a PExpr> {
+        self.reqs().nth(i)
+    }
+
+    /// The optional arguments: lowercase name and value (None for a switch).
+    pub fn opts(&self) -> impl Iterator<Item = (&'a str, Option<&'a PExpr>)> + 'a {
+        self.args.iter().filter_map(|a| a.name.as_deref().map(|n| (n, a.value.as_ref())))
     }
 
     /// True when the switch or optional argument `name` was given.
     pub fn has(&self, name: &str) -> bool {
-        self.opt.iter().any(|(n, _)| *n == name)
+        self.opts().any(|(n, _)| n == name)
     }
 
     /// The value expression of optional argument `name`.
     pub fn get(&self, name: &str) -> Option<&'a PExpr> {
-        self.opt.iter().find(|(n, _)| *n == name).and_then(|(_, v)| *v)
+        self.opts().find(|(n, _)| *n == name).and_then(|(_, v)| v)
     }
+}
+
+/// `n` as a 1-based array index, when it is a whole number from 1 to 1e9 (compared through
+/// an integer: `fract` is a library call on this target, and indices are read every cycle).
+pub fn whole_index(n: f64) -> Option<usize> {
+    if (1.0..=1.0e9).contains(&n) {
+        let i = n as usize;
+        if i as f64 == n {
+            return Some(i);
+        }
+    }
+    None
 }
 
 /// A pose value as an isometry (mm, quaternion normalised).
@@ -90,16 +109,31 @@ fn zyx(z: f64, y: f64, x: f64) -> UnitQuaternion<f64> {
 impl<'w> Task<'w> {
     /// Evaluates an expression.
     pub fn eval(&mut self, f: &mut Frame, e: &PExpr) -> Result<Value, Fault> {
+        if let Some(code) = &e.flat {
+            if let Some(v) = self.run_flat(f, code) {
+                return Ok(if code.truth { Value::Bool(v != 0.0) } else { Value::Num(v) });
+            }
+        }
         self.ev(f, &e.e, e.pos)
     }
 
     /// Evaluates to a number.
     pub fn num(&mut self, f: &mut Frame, e: &PExpr) -> Result<f64, Fault> {
+        if let Some(code) = e.flat.as_deref().filter(|c| !c.truth) {
+            if let Some(v) = self.run_flat(f, code) {
+                return Ok(v);
+            }
+        }
         self.fnum(f, &e.e, e.pos)
     }
 
     /// Evaluates to a truth value.
     pub fn cond(&mut self, f: &mut Frame, e: &PExpr) -> Result<bool, Fault> {
+        if let Some(code) = e.flat.as_deref().filter(|c| c.truth) {
+            if let Some(v) = self.run_flat(f, code) {
+                return Ok(v != 0.0);
+            }
+        }
         self.fcond(f, &e.e, e.pos)
     }
 
@@ -137,6 +171,17 @@ impl<'w> Task<'w> {
                     Ok(v) => v,
                     // out of bounds or not an array: the general path raises the error
                     Err(_) => return self.read(f, root, &[Key::Index(vec![i])], pos),
+                }
+            }
+            Expr::Elem(root, k) => {
+                let i = *k as usize;
+                let got = self.with_root(f, *root, |v| match v {
+                    Value::Arr(e) => e.get(i - 1).cloned().ok_or(true),
+                    _ => Err(false),
+                });
+                match got {
+                    Ok(v) => v,
+                    Err(_) => return self.read(f, *root, &[Key::Index(vec![i])], pos),
                 }
             }
             Expr::Comp(..) | Expr::Index(..) => {
@@ -190,6 +235,10 @@ impl<'w> Task<'w> {
     fn path<'e>(&mut self, f: &mut Frame, e: &'e Expr, pos: Pos, keys: &mut Vec<Key<'e>>) -> Result<Root, Fault> {
         match e {
             Expr::Data(r) => Ok(*r),
+            Expr::Elem(r, k) => {
+                keys.push(Key::Index(vec![*k as usize]));
+                Ok(*r)
+            }
             Expr::Comp(inner, c) => {
                 keys.push(Key::Comp(c));
                 self.path(f, inner, pos, keys)
@@ -208,10 +257,10 @@ impl<'w> Task<'w> {
 
     pub(super) fn index(&mut self, f: &mut Frame, i: &Expr, pos: Pos) -> Result<usize, Fault> {
         let n = self.fnum(f, i, pos)?;
-        if n < 1.0 || n.fract() != 0.0 || n > 1.0e9 {
-            return Err(self.raise(errno::ERR_OUTOFBND, pos, format!("array index {n} is not a whole number from 1")));
+        match whole_index(n) {
+            Some(i) => Ok(i),
+            None => Err(self.raise(errno::ERR_OUTOFBND, pos, format!("array index {n} is not a whole number from 1"))),
         }
-        Ok(n as usize)
     }
 
     /// Runs `k` on the value of a data root, borrowing the shared persistents only for a
@@ -360,12 +409,12 @@ impl<'w> Task<'w> {
     }
 
     fn arg_num(&mut self, f: &mut Frame, a: &Args, i: usize, pos: Pos) -> Result<f64, Fault> {
-        let e = a.req.get(i).copied().ok_or_else(|| self.fatal(pos, format!("argument {} is missing", i + 1), "pass every required argument"))?;
+        let e = a.req(i).ok_or_else(|| self.fatal(pos, format!("argument {} is missing", i + 1), "pass every required argument"))?;
         self.num(f, e)
     }
 
     fn arg(&mut self, f: &mut Frame, a: &Args, i: usize, pos: Pos) -> Result<Value, Fault> {
-        let e = a.req.get(i).copied().ok_or_else(|| self.fatal(pos, format!("argument {} is missing", i + 1), "pass every required argument"))?;
+        let e = a.req(i).ok_or_else(|| self.fatal(pos, format!("argument {} is missing", i + 1), "pass every required argument"))?;
         self.eval(f, e)
     }
 
@@ -498,7 +547,7 @@ impl<'w> Task<'w> {
                 Value::Str(format!("{v:.d$}").into())
             }
             Func::Present => {
-                let Some(PExpr { e: Expr::Data(Root::Local(s)), .. }) = a.req.first().copied() else {
+                let Some(PExpr { e: Expr::Data(Root::Local(s)), .. }) = a.req(0) else {
                     return Err(self.fatal(pos, "Present needs an optional parameter", "pass the parameter's name"));
                 };
                 Value::Bool(f.present[*s as usize])
@@ -574,7 +623,7 @@ impl<'w> Task<'w> {
                 let Value::Opaque(Opaque::Clock, _) = c else {
                     return Err(self.fatal(pos, "ClkRead needs a clock", "pass a clock variable"));
                 };
-                let key = self.clock_key(f, a.req[0], pos)?;
+                let key = self.clock_key(f, a.req(0).expect("checked by arg"), pos)?;
                 Value::Num(self.world.borrow().clock_read(key))
             }
             Func::FcGetForce => {

@@ -85,6 +85,16 @@ pub enum Flow {
     TryNext,
 }
 
+/// How a block goes on after an ERROR handler.
+enum Resume {
+    /// RETRY: the statement runs again.
+    Again,
+    /// TRYNEXT: the next statement.
+    Next,
+    /// The block ends with this.
+    Leave(Result<Flow, Fault>),
+}
+
 /// A boxed future of a task's execution.
 pub type Fut<'a, T> = Pin<Box<dyn Future<Output = Result<T, Fault>> + 'a>>;
 
@@ -190,93 +200,94 @@ impl<'w> Task<'w> {
         Box::pin(async move {
             let prog = self.prog.clone();
             let routine = &prog.routines[r as usize];
-            let mut frame = Frame { locals: routine.locals.clone(), present: vec![false; routine.locals.len()], routine: r };
-            for (slot, v) in bound {
-                frame.present[slot as usize] = true;
-                frame.locals[slot as usize] = v;
-            }
-            let caller = self.at;
-            self.at = (r, routine.pos);
-            let start = if self.watched[r as usize] { self.world.borrow().time() } else { 0.0 };
-            for (slot, init) in &routine.local_inits {
-                let v = self.eval(&mut frame, init)?;
-                let tpl = frame.locals[*slot as usize].clone();
-                frame.locals[*slot as usize] = v.shaped_like(&tpl).map_err(|e| self.fatal(init.pos, e.0, "give the routine data an initial value of its type"))?;
-            }
+            let (mut frame, caller, start) = self.enter(r, bound)?;
             let out = self.block(&mut frame, &routine.body, true).await;
-            self.at = caller;
-            let (ret, exit) = match out {
-                Ok(Flow::Return(v)) => (v, false),
-                Ok(Flow::Exit) => (None, true),
-                Ok(_) => (None, false),
-                // raised again at the call, in the caller (RAISE in a handler, or no handler)
-                Err(Fault::Propagate { errno: e, message, .. }) | Err(Fault::Raise { errno: e, message, .. }) => {
-                    return Err(Fault::Raise { errno: e, message, pos: call_pos })
-                }
-                Err(f) => return Err(f),
-            };
-            if self.watched[r as usize] {
-                let time = self.world.borrow().time();
-                let vars = self.watch_slots.iter().map(|s| s.map(|s| self.data[s as usize].clone())).collect();
-                self.world.borrow_mut().returns.push(super::sched::Returned { task: self.name.clone(), routine: routine.name.clone(), start, time, vars });
-            }
-            if routine.returns.is_some() && ret.is_none() && !exit {
-                return Err(self.fatal(routine.pos, format!("function `{}` ended without RETURN of a value", routine.name), "end every path of a FUNC with RETURN value"));
-            }
-            Ok(CallResult { value: ret, locals: frame.locals, exit })
+            self.leave(r, caller, start, out, frame, call_pos)
         })
     }
 
+    /// [`Self::call`] of a routine that cannot wait ([`super::code::Routine::waits`]):
+    /// run to its end at once, without a future.
+    pub fn call_now(&mut self, r: u32, bound: Vec<(u32, Value)>, call_pos: Pos) -> Result<CallResult, Fault> {
+        let prog = self.prog.clone();
+        let routine = &prog.routines[r as usize];
+        let (mut frame, caller, start) = self.enter(r, bound)?;
+        let out = self.block_now(&mut frame, &routine.body, true);
+        self.leave(r, caller, start, out, frame, call_pos)
+    }
+
+    /// The start of a call: the routine's frame with the bound parameters and initialized
+    /// routine data; returns the frame, the caller's place and the start time.
+    fn enter(&mut self, r: u32, bound: Vec<(u32, Value)>) -> Result<(Frame, (u32, Pos), f64), Fault> {
+        let prog = self.prog.clone();
+        let routine = &prog.routines[r as usize];
+        let mut frame = Frame { locals: routine.locals.clone(), present: vec![false; routine.locals.len()], routine: r };
+        for (slot, v) in bound {
+            frame.present[slot as usize] = true;
+            frame.locals[slot as usize] = v;
+        }
+        let caller = self.at;
+        self.at = (r, routine.pos);
+        let start = if self.watched[r as usize] { self.world.borrow().time() } else { 0.0 };
+        for (slot, init) in &routine.local_inits {
+            let v = self.eval(&mut frame, init)?;
+            let tpl = frame.locals[*slot as usize].clone();
+            frame.locals[*slot as usize] = v.shaped_like(&tpl).map_err(|e| self.fatal(init.pos, e.0, "give the routine data an initial value of its type"))?;
+        }
+        Ok((frame, caller, start))
+    }
+
+    /// The end of a call: how the body ended becomes the call's result; a watched
+    /// routine's return is recorded.
+    fn leave(&mut self, r: u32, caller: (u32, Pos), start: f64, out: Result<Flow, Fault>, frame: Frame, call_pos: Pos) -> Result<CallResult, Fault> {
+        let prog = self.prog.clone();
+        let routine = &prog.routines[r as usize];
+        self.at = caller;
+        let (ret, exit) = match out {
+            Ok(Flow::Return(v)) => (v, false),
+            Ok(Flow::Exit) => (None, true),
+            Ok(_) => (None, false),
+            // raised again at the call, in the caller (RAISE in a handler, or no handler)
+            Err(Fault::Propagate { errno: e, message, .. }) | Err(Fault::Raise { errno: e, message, .. }) => return Err(Fault::Raise { errno: e, message, pos: call_pos }),
+            Err(f) => return Err(f),
+        };
+        if self.watched[r as usize] {
+            let time = self.world.borrow().time();
+            let vars = self.watch_slots.iter().map(|s| s.map(|s| self.data[s as usize].clone())).collect();
+            self.world.borrow_mut().returns.push(super::sched::Returned { task: self.name.clone(), routine: routine.name.clone(), start, time, vars });
+        }
+        if routine.returns.is_some() && ret.is_none() && !exit {
+            return Err(self.fatal(routine.pos, format!("function `{}` ended without RETURN of a value", routine.name), "end every path of a FUNC with RETURN value"));
+        }
+        Ok(CallResult { value: ret, locals: frame.locals, exit })
+    }
+
     /// Runs a block; `handled` is false inside an ERROR handler (errors there stop the task).
+    /// Statements that cannot wait run at once ([`Self::stmt_now`]); the others as futures.
     pub fn block<'a>(&'a mut self, f: &'a mut Frame, stmts: &'a [Stmt], handled: bool) -> Fut<'a, Flow> {
         Box::pin(async move {
             for s in stmts {
                 loop {
-                    self.statements += 1;
-                    if self.statements > STATEMENTS_PER_CYCLE {
-                        let cycle = self.world.borrow().cycle;
-                        if cycle != self.stmt_cycle {
-                            self.stmt_cycle = cycle;
-                            self.statements = 0;
-                            continue;
-                        }
-                        return Err(Fault::Fatal(Box::new(VmError::BusyLoop { count: self.statements, at: self.place(s.pos), location: Default::default() })));
-                    }
-                    self.at.1 = s.pos;
-                    self.here.set((f.routine, s.pos.line));
-                    match self.stmt(f, s, handled).await {
+                    self.begin(f, s)?;
+                    let r = if s.waits { self.stmt(f, s, handled).await } else { self.stmt_now(f, s, handled) };
+                    let (e, message, pos) = match r {
                         Ok(Flow::Normal) => break,
                         Ok(other) => return Ok(other),
-                        Err(Fault::Raise { errno: e, message, pos }) if handled => {
-                            let prog = self.prog.clone();
-                            let Some(handler) = &prog.routines[f.routine as usize].error else {
-                                // no handler: the error goes to the caller
-                                return Err(Fault::Propagate { errno: e, message, pos, routine: f.routine });
-                            };
-                            self.errno = e;
-                            self.message = message.clone();
-                            match self.block(f, handler, false).await {
-                                Ok(Flow::Retry) => {
-                                    self.retries += 1;
-                                    if self.retries > MAX_RETRIES {
-                                        self.origin = (f.routine, s.pos);
-                                        return Err(self.unhandled(errno::ERR_EXCRTYMAX, format!("more than {MAX_RETRIES} RETRYs without ResetRetryCount (after: {message})"), s.pos));
-                                    }
-                                    continue;
-                                }
-                                Ok(Flow::TryNext) => break,
-                                Ok(Flow::Return(v)) => return Ok(Flow::Return(v)),
-                                Ok(Flow::Exit) => return Ok(Flow::Exit),
-                                // the end of the handler: the error is passed on, as RAISE would
-                                Ok(Flow::Normal) => return Err(Fault::Propagate { errno: e, message, pos, routine: f.routine }),
-                                Err(Fault::Propagate { errno: e2, message: m2, pos: p2, .. }) => {
-                                    return Err(Fault::Propagate { errno: e2, message: m2, pos: p2, routine: f.routine })
-                                }
-                                Err(Fault::Raise { errno: e2, message: m2, pos: p2 }) => return Err(self.unhandled(e2, format!("{m2} (inside an ERROR handler)"), p2)),
-                                Err(fatal) => return Err(fatal),
-                            }
-                        }
+                        Err(Fault::Raise { errno, message, pos }) if handled => (errno, message, pos),
                         Err(other) => return Err(other),
+                    };
+                    let prog = self.prog.clone();
+                    let Some(handler) = &prog.routines[f.routine as usize].error else {
+                        // no handler: the error goes to the caller
+                        return Err(Fault::Propagate { errno: e, message, pos, routine: f.routine });
+                    };
+                    self.errno = e;
+                    self.message = message.clone();
+                    let out = self.block(f, handler, false).await;
+                    match self.after_handler(f, s, e, message, pos, out) {
+                        Resume::Again => continue,
+                        Resume::Next => break,
+                        Resume::Leave(r) => return r,
                     }
                 }
             }
@@ -284,19 +295,75 @@ impl<'w> Task<'w> {
         })
     }
 
-    async fn stmt(&mut self, f: &mut Frame, s: &Stmt, handled: bool) -> Result<Flow, Fault> {
-        match &s.kind {
-            StmtKind::Assign(place, value) => {
-                let v = self.eval(f, value)?;
-                match v {
-                    Value::Num(n) => {
-                        if let Some(n) = self.assign_num(f, place, n)? {
-                            self.assign(f, place, Value::Num(n))?;
-                        }
-                    }
-                    v => self.assign(f, place, v)?,
+    /// [`Self::block`] for a block of statements none of which waits, and in a routine
+    /// whose handler does not wait (see `waits`): run at once.
+    pub fn block_now(&mut self, f: &mut Frame, stmts: &[Stmt], handled: bool) -> Result<Flow, Fault> {
+        for s in stmts {
+            loop {
+                self.begin(f, s)?;
+                let (e, message, pos) = match self.stmt_now(f, s, handled) {
+                    Ok(Flow::Normal) => break,
+                    Ok(other) => return Ok(other),
+                    Err(Fault::Raise { errno, message, pos }) if handled => (errno, message, pos),
+                    Err(other) => return Err(other),
+                };
+                let prog = self.prog.clone();
+                let Some(handler) = &prog.routines[f.routine as usize].error else {
+                    return Err(Fault::Propagate { errno: e, message, pos, routine: f.routine });
+                };
+                self.errno = e;
+                self.message = message.clone();
+                let out = self.block_now(f, handler, false);
+                match self.after_handler(f, s, e, message, pos, out) {
+                    Resume::Again => continue,
+                    Resume::Next => break,
+                    Resume::Leave(r) => return r,
                 }
             }
+        }
+        Ok(Flow::Normal)
+    }
+
+    /// Counts statement `s` against the budget of one cycle and records where the task is.
+    fn begin(&mut self, f: &Frame, s: &Stmt) -> Result<(), Fault> {
+        self.statements += 1;
+        if self.statements > STATEMENTS_PER_CYCLE {
+            let cycle = self.world.borrow().cycle;
+            if cycle == self.stmt_cycle {
+                return Err(Fault::Fatal(Box::new(VmError::BusyLoop { count: self.statements, at: self.place(s.pos), location: Default::default() })));
+            }
+            self.stmt_cycle = cycle;
+            self.statements = 1;
+        }
+        self.at.1 = s.pos;
+        self.here.set((f.routine, s.pos.line));
+        Ok(())
+    }
+
+    /// What the block does after the ERROR handler ran for error `e` of statement `s`.
+    fn after_handler(&mut self, f: &Frame, s: &Stmt, e: i64, message: String, pos: Pos, out: Result<Flow, Fault>) -> Resume {
+        match out {
+            Ok(Flow::Retry) => {
+                self.retries += 1;
+                if self.retries > MAX_RETRIES {
+                    self.origin = (f.routine, s.pos);
+                    return Resume::Leave(Err(self.unhandled(errno::ERR_EXCRTYMAX, format!("more than {MAX_RETRIES} RETRYs without ResetRetryCount (after: {message})"), s.pos)));
+                }
+                Resume::Again
+            }
+            Ok(Flow::TryNext) => Resume::Next,
+            Ok(Flow::Return(v)) => Resume::Leave(Ok(Flow::Return(v))),
+            Ok(Flow::Exit) => Resume::Leave(Ok(Flow::Exit)),
+            // the end of the handler: the error is passed on, as RAISE would
+            Ok(Flow::Normal) => Resume::Leave(Err(Fault::Propagate { errno: e, message, pos, routine: f.routine })),
+            Err(Fault::Propagate { errno: e2, message: m2, pos: p2, .. }) => Resume::Leave(Err(Fault::Propagate { errno: e2, message: m2, pos: p2, routine: f.routine })),
+            Err(Fault::Raise { errno: e2, message: m2, pos: p2 }) => Resume::Leave(Err(self.unhandled(e2, format!("{m2} (inside an ERROR handler)"), p2))),
+            Err(fatal) => Resume::Leave(Err(fatal)),
+        }
+    }
+
+    async fn stmt(&mut self, f: &mut Frame, s: &Stmt, handled: bool) -> Result<Flow, Fault> {
+        match &s.kind {
             StmtKind::User(r, args) => {
                 let r = *r;
                 let (bound, back) = self.bind(f, r, args, s.pos)?;
@@ -308,27 +375,12 @@ impl<'w> Task<'w> {
             }
             StmtKind::Builtin(i, args) => return self.instr(f, *i, args, s.pos).await.map(|exit| if exit { Flow::Exit } else { Flow::Normal }),
             StmtKind::If(branches, otherwise) => {
-                for (c, b) in branches {
-                    if self.cond(f, c)? {
-                        return self.block(f, b, handled).await;
-                    }
-                }
-                if let Some(b) = otherwise {
+                if let Some(b) = self.if_branch(f, branches, otherwise)? {
                     return self.block(f, b, handled).await;
                 }
             }
             StmtKind::For { slot, from, to, step, body } => {
-                let a = self.num(f, from)?;
-                let b = self.num(f, to)?;
-                let st = match step {
-                    Some(e) => self.num(f, e)?,
-                    None if a > b => -1.0,
-                    None => 1.0,
-                };
-                if st == 0.0 {
-                    return Err(self.fatal(s.pos, "FOR with STEP 0", "give a STEP other than 0"));
-                }
-                let mut i = a;
+                let (mut i, b, st) = self.for_range(f, from, to, step, s.pos)?;
                 while (st > 0.0 && i <= b) || (st < 0.0 && i >= b) {
                     f.locals[*slot as usize] = Value::Num(i);
                     match self.block(f, body, handled).await? {
@@ -347,16 +399,79 @@ impl<'w> Task<'w> {
                 }
             }
             StmtKind::Test(subject, cases, default) => {
-                let v = self.eval(f, subject)?;
-                for (vals, b) in cases {
-                    for c in vals {
-                        if self.eval(f, c)? == v {
-                            return self.block(f, b, handled).await;
+                if let Some(b) = self.test_branch(f, subject, cases, default)? {
+                    return self.block(f, b, handled).await;
+                }
+            }
+            _ => return self.stmt_now(f, s, handled),
+        }
+        Ok(Flow::Normal)
+    }
+
+    /// Runs a statement that does not wait ([`Stmt::waits`] false), or one of the simple
+    /// statements, to its end.
+    fn stmt_now(&mut self, f: &mut Frame, s: &Stmt, handled: bool) -> Result<Flow, Fault> {
+        match &s.kind {
+            StmtKind::Assign(place, value) => {
+                // a number from flat code goes to its place without a `Value` in between
+                if let Some(code) = value.flat.as_deref().filter(|c| !c.truth) {
+                    if let Some(n) = self.run_flat(f, code) {
+                        if self.store_num(f, place, n) {
+                            return Ok(Flow::Normal);
                         }
+                        if let Some(n) = self.assign_num(f, place, n)? {
+                            self.assign(f, place, Value::Num(n))?;
+                        }
+                        return Ok(Flow::Normal);
                     }
                 }
-                if let Some(b) = default {
-                    return self.block(f, b, handled).await;
+                let v = self.eval(f, value)?;
+                match v {
+                    Value::Num(n) => {
+                        if let Some(n) = self.assign_num(f, place, n)? {
+                            self.assign(f, place, Value::Num(n))?;
+                        }
+                    }
+                    v => self.assign(f, place, v)?,
+                }
+            }
+            StmtKind::User(r, args) => {
+                let r = *r;
+                let (bound, back) = self.bind(f, r, args, s.pos)?;
+                let res = self.call_now(r, bound, s.pos)?;
+                self.copy_back(f, back, &res.locals)?;
+                if res.exit {
+                    return Ok(Flow::Exit);
+                }
+            }
+            StmtKind::Builtin(i, args) => return self.instr_now(f, *i, args, s.pos).map(|exit| if exit { Flow::Exit } else { Flow::Normal }),
+            StmtKind::If(branches, otherwise) => {
+                if let Some(b) = self.if_branch(f, branches, otherwise)? {
+                    return self.block_now(f, b, handled);
+                }
+            }
+            StmtKind::For { slot, from, to, step, body } => {
+                let (mut i, b, st) = self.for_range(f, from, to, step, s.pos)?;
+                while (st > 0.0 && i <= b) || (st < 0.0 && i >= b) {
+                    f.locals[*slot as usize] = Value::Num(i);
+                    match self.block_now(f, body, handled)? {
+                        Flow::Normal => {}
+                        other => return Ok(other),
+                    }
+                    i += st;
+                }
+            }
+            StmtKind::While(c, body) => {
+                while self.cond(f, c)? {
+                    match self.block_now(f, body, handled)? {
+                        Flow::Normal => {}
+                        other => return Ok(other),
+                    }
+                }
+            }
+            StmtKind::Test(subject, cases, default) => {
+                if let Some(b) = self.test_branch(f, subject, cases, default)? {
+                    return self.block_now(f, b, handled);
                 }
             }
             StmtKind::Return(v) => {
@@ -390,6 +505,45 @@ impl<'w> Task<'w> {
         Ok(Flow::Normal)
     }
 
+    /// The block an IF runs, if any: the first branch whose condition holds, else the ELSE.
+    fn if_branch<'s>(&mut self, f: &mut Frame, branches: &'s [(PExpr, Vec<Stmt>)], otherwise: &'s Option<Vec<Stmt>>) -> Result<Option<&'s [Stmt]>, Fault> {
+        for (c, b) in branches {
+            if self.cond(f, c)? {
+                return Ok(Some(b));
+            }
+        }
+        Ok(otherwise.as_deref())
+    }
+
+    /// A FOR loop's first value, last value and step (without STEP: 1, or -1 counting down).
+    fn for_range(&mut self, f: &mut Frame, from: &PExpr, to: &PExpr, step: &Option<PExpr>, pos: Pos) -> Result<(f64, f64, f64), Fault> {
+        let a = self.num(f, from)?;
+        let b = self.num(f, to)?;
+        let st = match step {
+            Some(e) => self.num(f, e)?,
+            None if a > b => -1.0,
+            None => 1.0,
+        };
+        if st == 0.0 {
+            return Err(self.fatal(pos, "FOR with STEP 0", "give a STEP other than 0"));
+        }
+        Ok((a, b, st))
+    }
+
+    /// The block a TEST runs, if any: the first case with a value equal to the subject's,
+    /// else the DEFAULT.
+    fn test_branch<'s>(&mut self, f: &mut Frame, subject: &PExpr, cases: &'s [(Vec<PExpr>, Vec<Stmt>)], default: &'s Option<Vec<Stmt>>) -> Result<Option<&'s [Stmt]>, Fault> {
+        let v = self.eval(f, subject)?;
+        for (vals, b) in cases {
+            for c in vals {
+                if self.eval(f, c)? == v {
+                    return Ok(Some(b));
+                }
+            }
+        }
+        Ok(default.as_deref())
+    }
+
     /// Binds the arguments of a call of routine `r`: values by parameter slot, and the
     /// by-reference parameters to copy back (value-result: the same as reference passing
     /// unless one datum is passed twice, which the emitter never does).
@@ -415,7 +569,7 @@ impl<'w> Task<'w> {
             };
             let v = v.shaped_like(&routine.locals[p.slot as usize]).map_err(|e| self.fatal(a.pos, format!("argument `{}` of `{}`: {}", p.key, routine.name, e.0), "pass a value of the parameter's type"))?;
             if p.by_ref {
-                if let Some(PExpr { e, pos }) = &a.value {
+                if let Some(PExpr { e, pos, .. }) = &a.value {
                     back.push((p.slot, expr_place(e, *pos).ok_or_else(|| self.fatal(a.pos, format!("argument `{}` of `{}` must be a data name (it is passed by reference)", p.key, routine.name), "pass a variable"))?));
                 }
             }
@@ -501,12 +655,17 @@ pub fn expr_place(e: &super::code::Expr, pos: Pos) -> Option<super::code::PlaceR
                 steps.reverse();
                 return Some(PlaceRef { root: *root, steps, pos });
             }
+            Expr::Elem(root, k) => {
+                steps.push(Step::Index(vec![PExpr { e: Expr::Lit(super::value::Value::Num(f64::from(*k))), pos, flat: None }]));
+                steps.reverse();
+                return Some(PlaceRef { root: *root, steps, pos });
+            }
             Expr::Comp(inner, c) => {
                 steps.push(Step::Comp(c.clone()));
                 cur = inner;
             }
             Expr::Index(inner, idx) => {
-                steps.push(Step::Index(idx.iter().map(|i| PExpr { e: i.clone(), pos }).collect()));
+                steps.push(Step::Index(idx.iter().map(|i| PExpr { e: i.clone(), pos, flat: None }).collect()));
                 cur = inner;
             }
             _ => return None,

@@ -21,6 +21,28 @@ fn single(args: &[Arg]) -> Option<&Expr> {
 }
 
 impl<'w> Task<'w> {
+    /// The handle of the signal an AInput argument names: a signal of the system (loaded
+    /// as a constant) or signal data.
+    fn signal_arg(&self, f: &Frame, e: &Expr) -> Option<u64> {
+        let pick = |v: &Value| match v {
+            Value::Opaque(super::value::Opaque::Signal, h) => Some(*h),
+            _ => None,
+        };
+        match e {
+            Expr::Lit(v) => pick(v),
+            Expr::Data(root) => self.with_root(f, *root, pick),
+            _ => None,
+        }
+    }
+
+    /// Element `i` (1-based) of num array data, if it is one.
+    fn elem(&self, f: &Frame, root: Root, i: usize) -> Option<f64> {
+        self.with_root(f, root, |v| match v {
+            Value::Arr(a) => a.get(i.wrapping_sub(1)).and_then(Value::num),
+            _ => None,
+        })
+    }
+
     /// The value of an arithmetic expression over numbers, or None when a part of it is not
     /// a number read without side effects (a literal, data, an element, `Abs`, a test signal
     /// or analog input), an index is not whole, or a division is by zero: the caller then
@@ -31,14 +53,12 @@ impl<'w> Task<'w> {
         match e {
             Expr::Lit(Value::Num(n)) => Some(*n),
             Expr::Data(root) => self.with_root(f, *root, Value::num),
+            Expr::Elem(root, k) => self.elem(f, *root, *k as usize),
             Expr::Index(inner, idx) if idx.len() == 1 => {
                 let Expr::Data(root) = **inner else { return None };
-                let i = self.try_num(f, &idx[0])?;
-                if !(i >= 1.0 && i.fract() == 0.0 && i <= 1.0e9) {
-                    return None;
-                }
+                let i = super::eval::whole_index(self.try_num(f, &idx[0])?)?;
                 self.with_root(f, root, |v| match v {
-                    Value::Arr(a) => a.get(i as usize - 1).and_then(Value::num),
+                    Value::Arr(a) => a.get(i - 1).and_then(Value::num),
                     _ => None,
                 })
             }
@@ -55,14 +75,7 @@ impl<'w> Task<'w> {
             Expr::Un(UnOp::Neg, a) => Some(-self.try_num(f, a)?),
             Expr::Builtin(Func::Abs, args) => Some(self.try_num(f, single(args)?)?.abs()),
             Expr::Builtin(Func::TestSignRead, args) => self.world.borrow().test_signal(self.try_num(f, single(args)?)? as i64),
-            Expr::Builtin(Func::AInput, args) => {
-                let Expr::Data(root) = single(args)? else { return None };
-                let h = self.with_root(f, *root, |v| match v {
-                    Value::Opaque(super::value::Opaque::Signal, h) => Some(*h),
-                    _ => None,
-                })?;
-                Some(self.world.borrow().signal(h))
-            }
+            Expr::Builtin(Func::AInput, args) => Some(self.world.borrow().signal(self.signal_arg(f, single(args)?)?)),
             _ => None,
         }
     }
@@ -74,6 +87,11 @@ impl<'w> Task<'w> {
             Expr::Lit(Value::Num(n)) => return Ok(*n),
             Expr::Data(root) => {
                 if let Some(n) = self.with_root(f, *root, Value::num) {
+                    return Ok(n);
+                }
+            }
+            Expr::Elem(root, k) => {
+                if let Some(n) = self.elem(f, *root, *k as usize) {
                     return Ok(n);
                 }
             }
@@ -121,13 +139,8 @@ impl<'w> Task<'w> {
                 }
             }
             Expr::Builtin(Func::AInput, args) => {
-                if let Some(Expr::Data(root)) = single(args) {
-                    if let Some(h) = self.with_root(f, *root, |v| match v {
-                        Value::Opaque(super::value::Opaque::Signal, h) => Some(*h),
-                        _ => None,
-                    }) {
-                        return Ok(self.world.borrow().signal(h));
-                    }
+                if let Some(h) = single(args).and_then(|a| self.signal_arg(f, a)) {
+                    return Ok(self.world.borrow().signal(h));
                 }
             }
             _ => {}
@@ -177,6 +190,47 @@ impl<'w> Task<'w> {
         v.bool().ok_or_else(|| self.fatal(pos, format!("a bool is expected here, not a {}", v.type_name()), "use a condition"))
     }
 
+    /// `x := v` and `x{k} := v` with a literal `k`, for a num `v` into a num VAR, PERS or
+    /// parameter: written in place, true when done. Anything else (a CONST, an index out of
+    /// bounds, another type) is left to [`Self::assign_num`] and the general assignment,
+    /// which raise what is to be raised. The background task's every assignment is this.
+    pub(super) fn store_num(&mut self, f: &mut Frame, place: &PlaceRef, v: f64) -> bool {
+        let k = match place.steps.as_slice() {
+            [] => 0,
+            [Step::Index(idx)] => match idx.as_slice() {
+                [super::code::PExpr { e: Expr::Lit(Value::Num(k)), .. }] => match super::eval::whole_index(*k) {
+                    Some(k) => k,
+                    None => return false,
+                },
+                _ => return false,
+            },
+            _ => return false,
+        };
+        let put = |slot: &mut Value| {
+            let target = if k == 0 {
+                Some(slot)
+            } else {
+                match slot {
+                    Value::Arr(a) => a.get_mut(k - 1),
+                    _ => None,
+                }
+            };
+            match target {
+                Some(Value::Num(x)) => {
+                    *x = v;
+                    true
+                }
+                _ => false,
+            }
+        };
+        match place.root {
+            Root::Local(s) => f.locals.get_mut(s as usize).is_some_and(put),
+            Root::Task(s) => self.prog.task_data[s as usize].storage != super::ast::Storage::Const && self.data.get_mut(s as usize).is_some_and(put),
+            Root::Pers(s) => self.world.borrow_mut().pers.get_mut(s as usize).is_some_and(put),
+            Root::ErrNo => false,
+        }
+    }
+
     /// `x := v` and `x{i} := v` for a num `v` into a num: written in place without a key
     /// list. Returns `v` back when the place is not of that form (or the index or the data
     /// is not what the fast path handles), for the general assignment to handle, errors
@@ -192,7 +246,10 @@ impl<'w> Task<'w> {
         }
         let i = match place.steps.as_slice() {
             [] => None,
-            [Step::Index(idx)] if idx.len() == 1 => Some(self.index(f, &idx[0].e, idx[0].pos)?),
+            [Step::Index(idx)] if idx.len() == 1 => Some(match &idx[0].e {
+                Expr::Lit(Value::Num(k)) if super::eval::whole_index(*k).is_some() => *k as usize,
+                e => self.index(f, e, idx[0].pos)?,
+            }),
             _ => return Ok(Some(v)),
         };
         let write = |slot: &mut Value| {
@@ -226,7 +283,7 @@ impl<'w> Task<'w> {
 fn numeric(e: &Expr) -> bool {
     match e {
         Expr::Lit(v) => matches!(v, Value::Num(_)),
-        Expr::Data(_) | Expr::Index(..) | Expr::Comp(..) => true,
+        Expr::Data(_) | Expr::Elem(..) | Expr::Index(..) | Expr::Comp(..) => true,
         Expr::Bin(BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div, a, b) => numeric(a) && numeric(b),
         Expr::Un(UnOp::Neg, a) => numeric(a),
         Expr::Builtin(Func::Abs | Func::TestSignRead | Func::AInput | Func::ClkRead, _) => true,

@@ -73,7 +73,7 @@ impl<'w> Task<'w> {
     /// `FCRefRot Axis, Amplitude, Period;`
     pub fn fc_ref_rot(&mut self, f: &mut Frame, a: &Args<'_>, pos: Pos) -> Result<RotRef, Fault> {
         let mut arg = |k: usize, what: &str, help: &str| -> Result<f64, Fault> {
-            let e = a.req.get(k).copied().ok_or_else(|| self.fatal(pos, format!("FCRefRot needs {what}"), help))?;
+            let e = a.req(k).ok_or_else(|| self.fatal(pos, format!("FCRefRot needs {what}"), help))?;
             self.num(f, e)
         };
         let axis = arg(0, "an axis", "FC_ROT_X, FC_ROT_Y or FC_ROT_Z")?;
@@ -100,7 +100,7 @@ impl<'w> Task<'w> {
                 hi[k] = self.num(f, e)?;
             }
         }
-        let e = a.req.first().copied().ok_or_else(|| self.fatal(pos, "FCCondTorque needs a timeout", "pass the timeout in s"))?;
+        let e = a.req(0).ok_or_else(|| self.fatal(pos, "FCCondTorque needs a timeout", "pass the timeout in s"))?;
         let t = self.num(f, e)?;
         Ok((lo, hi, t))
     }

@@ -20,7 +20,7 @@ use crate::controller::{CommandId, MotionOutcome, RobotCommand, UnitId};
 const EPS_T: f64 = 1e-9;
 
 impl<'w> Task<'w> {
-    fn waiting(&self, what: impl Into<String>, pos: Pos, rendezvous: bool, timeout: bool) {
+    fn waiting(&self, what: impl Into<std::borrow::Cow<'static, str>>, pos: Pos, rendezvous: bool, timeout: bool) {
         self.world.borrow_mut().waits[self.index] = Some(WaitInfo { what: what.into(), pos, routine: self.at.0, rendezvous, timeout });
     }
 
@@ -33,7 +33,7 @@ impl<'w> Task<'w> {
     }
 
     fn req<'a>(&self, a: &Args<'a>, i: usize, what: &str, pos: Pos) -> Result<&'a PExpr, Fault> {
-        a.req.get(i).copied().ok_or_else(|| self.fatal(pos, format!("argument {} ({what}) is missing", i + 1), "pass every required argument"))
+        a.req(i).ok_or_else(|| self.fatal(pos, format!("argument {} ({what}) is missing", i + 1), "pass every required argument"))
     }
 
     fn opt_or(&mut self, f: &mut Frame, a: &Args, name: &str, default: &str) -> Result<Value, Fault> {
@@ -79,14 +79,13 @@ impl<'w> Task<'w> {
                 self.motion_outcome(outcome, pos)?;
             }
             Instr::SearchL => return self.search(f, &a, pos).await.map(|_| false),
-            Instr::StopMove | Instr::StartMove => {}
             Instr::WaitTime => {
                 let t = self.num(f, self.req(&a, 0, "Time", pos)?)?;
                 if t < 0.0 {
                     return Err(self.fatal(pos, format!("WaitTime {t}"), "wait a time of 0 or more"));
                 }
                 let end = self.world.borrow().time() + t;
-                self.waiting(format!("WaitTime {t}"), pos, false, true);
+                self.waiting("WaitTime", pos, false, true);
                 // WaitTime 0 still lets the other tasks run (it yields once).
                 next_cycle().await;
                 while self.world.borrow().time() + EPS_T < end {
@@ -137,6 +136,52 @@ impl<'w> Task<'w> {
                 self.done_waiting();
             }
             Instr::WaitSyncTask | Instr::SyncMoveOn | Instr::SyncMoveOff => self.rendezvous(f, i, &a, pos).await?,
+            Instr::WaitDI => {
+                let s = self.eval(f, self.req(&a, 0, "Signal", pos)?)?;
+                let v = self.num(f, self.req(&a, 1, "Value", pos)?)?;
+                let Value::Opaque(Opaque::Signal, h) = s else {
+                    return Err(self.fatal(pos, "WaitDI needs a digital input", "pass a signal the controller defines"));
+                };
+                let max = match a.get("maxtime") {
+                    Some(e) => Some(self.num(f, e)?),
+                    None => None,
+                };
+                let start = self.world.borrow().time();
+                self.waiting("WaitDI", pos, false, max.is_some());
+                while self.world.borrow().signal(h) != v {
+                    if max.is_some_and(|m| self.world.borrow().time() - start + EPS_T >= m) {
+                        self.done_waiting();
+                        return Err(self.raise(errno::ERR_WAIT_MAXTIME, pos, "WaitDI: the input did not take the value within \\MaxTime"));
+                    }
+                    next_cycle().await;
+                }
+                self.done_waiting();
+            }
+            Instr::GripIn | Instr::GripOut => {
+                let u = self.my_unit(pos)?;
+                let unit = self.world.borrow().units[u].id;
+                let cmd = if i == Instr::GripIn { RobotCommand::CloseGripper } else { RobotCommand::OpenGripper };
+                let id = self.command(unit, cmd, pos)?;
+                self.waiting(if i == Instr::GripIn { "g_GripIn" } else { "g_GripOut" }, pos, false, true);
+                while !self.world.borrow().units[u].tool_done.contains(&id) {
+                    next_cycle().await;
+                }
+                self.done_waiting();
+            }
+            Instr::FcCalib | Instr::FcAct | Instr::FcDeact | Instr::FcRefForce | Instr::FcRefLine | Instr::FcRefSpiral | Instr::FcCondForce | Instr::FcRefStart | Instr::FcRefStop | Instr::FcCondWaitWhile | Instr::FcRefRot | Instr::FcCondTorque => {
+                return self.force_control(f, i, &a, pos).await.map(|_| false);
+            }
+            _ => return self.instr_now(f, i, args, pos),
+        }
+        Ok(false)
+    }
+
+    /// Runs instruction `i` that does not wait ([`Instr::waits`] false) to its end; true
+    /// when it ends program execution (Stop).
+    pub fn instr_now(&mut self, f: &mut Frame, i: Instr, args: &[Arg], pos: Pos) -> Result<bool, Fault> {
+        let a = Args::of(args);
+        match i {
+            Instr::StopMove | Instr::StartMove => {}
             Instr::TestSignDefine => {
                 let ch = self.num(f, self.req(&a, 0, "Channel", pos)?)? as i64;
                 let id = self.num(f, self.req(&a, 1, "SignalId", pos)?)? as i64;
@@ -174,27 +219,6 @@ impl<'w> Task<'w> {
                     self.command(unit, cmd, pos)?;
                 }
             }
-            Instr::WaitDI => {
-                let s = self.eval(f, self.req(&a, 0, "Signal", pos)?)?;
-                let v = self.num(f, self.req(&a, 1, "Value", pos)?)?;
-                let Value::Opaque(Opaque::Signal, h) = s else {
-                    return Err(self.fatal(pos, "WaitDI needs a digital input", "pass a signal the controller defines"));
-                };
-                let max = match a.get("maxtime") {
-                    Some(e) => Some(self.num(f, e)?),
-                    None => None,
-                };
-                let start = self.world.borrow().time();
-                self.waiting("WaitDI", pos, false, max.is_some());
-                while self.world.borrow().signal(h) != v {
-                    if max.is_some_and(|m| self.world.borrow().time() - start + EPS_T >= m) {
-                        self.done_waiting();
-                        return Err(self.raise(errno::ERR_WAIT_MAXTIME, pos, "WaitDI: the input did not take the value within \\MaxTime"));
-                    }
-                    next_cycle().await;
-                }
-                self.done_waiting();
-            }
             Instr::ClkReset | Instr::ClkStart | Instr::ClkStop => {
                 let e = self.req(&a, 0, "Clock", pos)?;
                 let key = self.clock_key(f, e, pos)?;
@@ -217,14 +241,14 @@ impl<'w> Task<'w> {
             }
             Instr::TPWrite | Instr::ErrWrite => {
                 let mut text = String::new();
-                for e in &a.req {
+                for e in a.reqs() {
                     match self.eval(f, e)? {
                         Value::Str(s) => text.push_str(&s),
                         Value::Num(n) => text.push_str(&format!("{n}")),
                         other => text.push_str(other.type_name()),
                     }
                 }
-                for (n, v) in &a.opt {
+                for (n, v) in a.opts() {
                     if let Some(v) = v {
                         let _ = n;
                         if let Value::Num(x) = self.eval(f, v)? {
@@ -264,20 +288,11 @@ impl<'w> Task<'w> {
                 self.done_waiting();
                 return Ok(true);
             }
-            Instr::GripIn | Instr::GripOut => {
-                let u = self.my_unit(pos)?;
-                let unit = self.world.borrow().units[u].id;
-                let cmd = if i == Instr::GripIn { RobotCommand::CloseGripper } else { RobotCommand::OpenGripper };
-                let id = self.command(unit, cmd, pos)?;
-                self.waiting(if i == Instr::GripIn { "g_GripIn" } else { "g_GripOut" }, pos, false, true);
-                while !self.world.borrow().units[u].tool_done.contains(&id) {
-                    next_cycle().await;
-                }
-                self.done_waiting();
-            }
             Instr::GripInit => {}
-            Instr::FcCalib | Instr::FcAct | Instr::FcDeact | Instr::FcRefForce | Instr::FcRefLine | Instr::FcRefSpiral | Instr::FcCondForce | Instr::FcRefStart | Instr::FcRefStop | Instr::FcCondWaitWhile | Instr::FcRefRot | Instr::FcCondTorque => {
-                return self.force_control(f, i, &a, pos).await.map(|_| false);
+            Instr::MoveL | Instr::MoveJ | Instr::MoveAbsJ | Instr::SearchL | Instr::WaitTime | Instr::WaitUntil | Instr::WaitSyncTask | Instr::SyncMoveOn | Instr::SyncMoveOff | Instr::WaitDI | Instr::GripIn | Instr::GripOut
+            | Instr::FcCalib | Instr::FcAct | Instr::FcDeact | Instr::FcRefForce | Instr::FcRefLine | Instr::FcRefSpiral | Instr::FcCondForce | Instr::FcRefStart | Instr::FcRefStop | Instr::FcCondWaitWhile | Instr::FcRefRot | Instr::FcCondTorque => {
+                // `Instr::waits` sends these to `instr`; reaching here is a fault of the loader
+                return Err(self.fatal(pos, format!("{i:?} can wait and was run as an instruction that completes at once"), "report this module to the skillc developers"));
             }
         }
         Ok(false)

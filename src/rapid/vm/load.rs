@@ -154,6 +154,7 @@ pub fn load(modules: &[&ast::Module], env: &Environment, pers: &mut PersTable) -
             routines.push(load_routine(r, &mut scope(Vec::new()))?);
         }
     }
+    super::waits::mark(&mut routines);
     let mut all_routines = routines_idx;
     for ((_, k), v) in local_routines {
         all_routines.entry(k).or_insert(v);
@@ -218,7 +219,7 @@ fn load_routine(r: &ast::Routine, sc: &mut Scope) -> Result<Routine, LoadError> 
     while (locals.len() as u32) < sc.n_locals {
         locals.push(Value::Num(0.0));
     }
-    Ok(Routine { name: r.name.text.clone(), module: m, returns, params, locals, local_inits, body, error, pos: r.pos })
+    Ok(Routine { name: r.name.text.clone(), module: m, returns, params, locals, local_inits, body, error, waits: true, pos: r.pos })
 }
 
 impl Scope<'_> {
@@ -269,7 +270,14 @@ impl Scope<'_> {
             ExprKind::Aggregate(items) => Expr::Agg(items.iter().map(|i| self.expr(i).map(|p| p.e)).collect::<Result<_, _>>()?),
             ExprKind::Name(n) => self.data(n)?,
             ExprKind::Component(inner, c) => Expr::Comp(Box::new(self.expr(inner)?.e), c.key.clone().into_boxed_str()),
-            ExprKind::Index(inner, idx) => Expr::Index(Box::new(self.expr(inner)?.e), idx.iter().map(|i| self.expr(i).map(|p| p.e)).collect::<Result<_, _>>()?),
+            ExprKind::Index(inner, idx) => {
+                let inner = self.expr(inner)?.e;
+                let idx: Vec<Expr> = idx.iter().map(|i| self.expr(i).map(|p| p.e)).collect::<Result<_, _>>()?;
+                match (&inner, idx.as_slice()) {
+                    (Expr::Data(root), [Expr::Lit(Value::Num(k))]) if super::eval::whole_index(*k).is_some_and(|k| k <= u32::MAX as usize) => Expr::Elem(*root, *k as u32),
+                    _ => Expr::Index(Box::new(inner), idx),
+                }
+            }
             ExprKind::Call { name, args } => {
                 let routine = self.routine(name);
                 let func = Func::named(&name.key);
@@ -286,7 +294,7 @@ impl Scope<'_> {
             ExprKind::Unary(op, inner) => Expr::Un(*op, Box::new(self.expr(inner)?.e)),
             ExprKind::Binary(op, a, b) => Expr::Bin(*op, Box::new(self.expr(a)?.e), Box::new(self.expr(b)?.e)),
         };
-        Ok(PExpr { e: kind, pos: e.pos })
+        Ok(PExpr { e: kind, pos: e.pos, flat: None })
     }
 
     fn args(&mut self, args: &[ast::Arg]) -> Result<Vec<Arg>, LoadError> {
@@ -337,7 +345,7 @@ impl Scope<'_> {
     fn stmt(&mut self, s: &ast::Stmt) -> Result<Stmt, LoadError> {
         use ast::StmtKind as S;
         let kind = match &s.kind {
-            S::Assign { target, value } => StmtKind::Assign(self.place(target)?, self.expr(value)?),
+            S::Assign { target, value } => StmtKind::Assign(self.place(target)?, flat(self.expr(value)?)),
             S::Call { name, args } => {
                 let routine = self.routine(name);
                 let instr = Instr::named(&name.key);
@@ -352,7 +360,7 @@ impl Scope<'_> {
                 }
             }
             S::If { branches, otherwise } => {
-                let br = branches.iter().map(|(c, b)| Ok((self.expr(c)?, self.block(b)?))).collect::<Result<_, LoadError>>()?;
+                let br = branches.iter().map(|(c, b)| Ok((flat(self.expr(c)?), self.block(b)?))).collect::<Result<_, LoadError>>()?;
                 let ot = match otherwise {
                     Some(b) => Some(self.block(b)?),
                     None => None,
@@ -373,7 +381,7 @@ impl Scope<'_> {
                 self.locals.truncate(mark);
                 StmtKind::For { slot, from, to, step, body }
             }
-            S::While { cond, body } => StmtKind::While(self.expr(cond)?, self.block(body)?),
+            S::While { cond, body } => StmtKind::While(flat(self.expr(cond)?), self.block(body)?),
             S::Test { subject, cases, default } => {
                 let subj = self.expr(subject)?;
                 let cs = cases.iter().map(|(vals, b)| Ok((vals.iter().map(|v| self.expr(v)).collect::<Result<_, LoadError>>()?, self.block(b)?))).collect::<Result<_, LoadError>>()?;
@@ -395,8 +403,15 @@ impl Scope<'_> {
             S::TryNext => StmtKind::TryNext,
             S::Exit => StmtKind::Exit,
         };
-        Ok(Stmt { kind, pos: s.pos })
+        Ok(Stmt { kind, waits: true, pos: s.pos })
     }
+}
+
+/// `e` with its flat code, where it has one (`flat`): for the expressions a task may
+/// evaluate every cycle.
+fn flat(mut e: PExpr) -> PExpr {
+    e.flat = super::flat::compile(&e.e).map(Box::new);
+    e
 }
 
 /// The position of a load error, for messages.

@@ -225,10 +225,10 @@ pub fn run(setup: &Setup, modules: &[ast::Module], ctl: &mut dyn super::world::P
             })
             .collect(),
         tasks: setup.tasks.iter().map(|t| t.name.clone()).collect(),
-        test_signals: HashMap::new(),
+        test_signals: Default::default(),
         signals,
         outputs: HashMap::new(),
-        clocks: HashMap::new(),
+        clocks: Default::default(),
         booked: Vec::new(),
         messages: Vec::new(),
         rendezvous: HashMap::new(),
@@ -364,7 +364,7 @@ fn waiting(world: &Rc<RefCell<World>>, futs: &[Option<TaskFut>], progs: &[Rc<Pro
         .map(|(i, _)| {
             let info = w.waits[i].clone();
             let (what, pos, routine) = match info {
-                Some(x) => (x.what, x.pos, x.routine),
+                Some(x) => (x.what.into_owned(), x.pos, x.routine),
                 None => ("running".into(), Pos::default(), 0),
             };
             let r = progs[i].routines.get(routine as usize);

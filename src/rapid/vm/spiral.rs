@@ -14,7 +14,7 @@ impl Task<'_> {
     /// Reads the arguments of `FCRefSpiral`: (radius, speed, revolutions).
     pub fn fc_ref_spiral(&mut self, f: &mut Frame, a: &Args<'_>, pos: Pos) -> Result<(f64, f64, f64), Fault> {
         let mut arg = |t: &mut Self, k: usize, what: &str, hint: &str| -> Result<f64, Fault> {
-            let e = a.req.get(k).copied().ok_or_else(|| t.fatal(pos, format!("FCRefSpiral needs {what}"), hint.to_string()))?;
+            let e = a.req(k).ok_or_else(|| t.fatal(pos, format!("FCRefSpiral needs {what}"), hint.to_string()))?;
             t.num(f, e)
         };
         let plane = arg(self, 0, "a plane", "FC_PLANE_XY")?;

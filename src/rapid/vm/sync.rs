@@ -84,7 +84,7 @@ impl<'w> Task<'w> {
         let start = self.world.borrow().time();
         {
             let names: Vec<String> = members.iter().map(|m| self.world.borrow().tasks[*m].clone()).collect();
-            self.world.borrow_mut().waits[self.index] = Some(WaitInfo { what: format!("{what} with {}", names.join(", ")), pos, routine: self.at.0, rendezvous: true, timeout: timeout.is_some() });
+            self.world.borrow_mut().waits[self.index] = Some(WaitInfo { what: format!("{what} with {}", names.join(", ")).into(), pos, routine: self.at.0, rendezvous: true, timeout: timeout.is_some() });
         }
         while !self.world.borrow().released(&key, self.index, gen) {
             if let Some(t) = timeout {
@@ -102,7 +102,7 @@ impl<'w> Task<'w> {
 
     /// WaitSyncTask, SyncMoveOn, SyncMoveOff.
     pub async fn rendezvous(&mut self, f: &mut Frame, i: Instr, a: &Args<'_>, pos: Pos) -> Result<(), Fault> {
-        let id = a.req.first().copied().ok_or_else(|| self.fatal(pos, "the syncident argument is missing", "pass the sync point"))?;
+        let id = a.req(0).ok_or_else(|| self.fatal(pos, "the syncident argument is missing", "pass the sync point"))?;
         let name = self.sync_name(id)?;
         let timeout = match a.get("timeout") {
             Some(e) => Some(self.num(f, e)?),
@@ -110,12 +110,12 @@ impl<'w> Task<'w> {
         };
         match i {
             Instr::WaitSyncTask => {
-                let list = a.req.get(1).copied().ok_or_else(|| self.fatal(pos, "the task list argument is missing", "pass the tasks array"))?;
+                let list = a.req(1).ok_or_else(|| self.fatal(pos, "the task list argument is missing", "pass the tasks array"))?;
                 let members = self.task_list(f, list)?;
                 self.meet(format!("wait:{name}"), members, timeout, errno::ERR_WAITSYNCTASK, "WaitSyncTask", pos).await
             }
             Instr::SyncMoveOn => {
-                let list = a.req.get(1).copied().ok_or_else(|| self.fatal(pos, "the task list argument is missing", "pass the tasks array"))?;
+                let list = a.req(1).ok_or_else(|| self.fatal(pos, "the task list argument is missing", "pass the tasks array"))?;
                 let members = self.task_list(f, list)?;
                 if self.world.borrow().sync_group[self.index].is_some() {
                     return Err(self.fatal(pos, "SyncMoveOn while already in synchronized movement", "end it with SyncMoveOff first"));
@@ -168,7 +168,7 @@ impl<'w> Task<'w> {
         match i {
             Instr::FcCalib => {}
             Instr::FcAct => {
-                let tool = match a.req.first() {
+                let tool = match a.req(0) {
                     Some(e) => self.eval(f, e)?,
                     None => return Err(self.fatal(pos, "FCAct needs the tool", "pass the tool")),
                 };
@@ -186,9 +186,9 @@ impl<'w> Task<'w> {
                 }
             }
             Instr::FcRefLine => {
-                let dir = self.num(f, a.req.first().copied().ok_or_else(|| self.fatal(pos, "FCRefLine needs a direction", "FC_LIN_X, FC_LIN_Y or FC_LIN_Z"))?)?;
-                let dist = self.num(f, a.req.get(1).copied().ok_or_else(|| self.fatal(pos, "FCRefLine needs a distance", "pass mm"))?)?;
-                let speed = self.num(f, a.req.get(2).copied().ok_or_else(|| self.fatal(pos, "FCRefLine needs a speed", "pass mm/s"))?)?;
+                let dir = self.num(f, a.req(0).ok_or_else(|| self.fatal(pos, "FCRefLine needs a direction", "FC_LIN_X, FC_LIN_Y or FC_LIN_Z"))?)?;
+                let dist = self.num(f, a.req(1).ok_or_else(|| self.fatal(pos, "FCRefLine needs a distance", "pass mm"))?)?;
+                let speed = self.num(f, a.req(2).ok_or_else(|| self.fatal(pos, "FCRefLine needs a speed", "pass mm/s"))?)?;
                 if !(1.0..=3.0).contains(&dir) {
                     return Err(self.fatal(pos, format!("FCRefLine direction {dir}"), "FC_LIN_X, FC_LIN_Y or FC_LIN_Z"));
                 }
@@ -208,7 +208,7 @@ impl<'w> Task<'w> {
                         hi[k] = v;
                     }
                 }
-                let t = self.num(f, a.req.first().copied().ok_or_else(|| self.fatal(pos, "FCCondForce needs a timeout", "pass the timeout in s"))?)?;
+                let t = self.num(f, a.req(0).ok_or_else(|| self.fatal(pos, "FCCondForce needs a timeout", "pass the timeout in s"))?)?;
                 self.fc.band = Some((lo, hi, t));
             }
             Instr::FcRefRot => self.fc.rot = Some(self.fc_ref_rot(f, a, pos)?),

@@ -65,8 +65,9 @@ pub enum SignalKind {
 /// What a task waits for, for deadlock reports.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WaitInfo {
-    /// Description.
-    pub what: String,
+    /// Description (borrowed for the waits of every cycle: a WaitTime of the background
+    /// task must not format a message per cycle that only a deadlock report reads).
+    pub what: std::borrow::Cow<'static, str>,
     /// The instruction.
     pub pos: Pos,
     /// The routine.
@@ -146,13 +147,13 @@ pub struct World<'c> {
     pub tasks: Vec<String>,
     /// Test-signal channels 1-12, one set for the whole controller (TestSignDefine in
     /// any task redefines a channel for all of them).
-    pub test_signals: HashMap<i64, TestSignal>,
+    pub test_signals: rustc_hash::FxHashMap<i64, TestSignal>,
     /// Signals by handle.
     pub signals: Vec<(String, SignalKind)>,
     /// Digital output values by handle.
     pub outputs: HashMap<u64, f64>,
     /// Clocks: running since (time), accumulated seconds.
-    pub clocks: HashMap<ClockKey, (Option<f64>, f64)>,
+    pub clocks: rustc_hash::FxHashMap<ClockKey, (Option<f64>, f64)>,
     /// Booked error numbers and their variable names.
     pub booked: Vec<(i64, String)>,
     /// FlexPendant messages.
@@ -261,7 +262,7 @@ impl<'c> World<'c> {
     pub fn signal(&self, h: u64) -> f64 {
         match self.signals.get(h as usize).map(|s| &s.1) {
             Some(SignalKind::Force(unit, axis)) => match self.units.iter().position(|u| u.id == *unit) {
-                Some(u) => self.base_wrench(u)[*axis],
+                Some(u) => self.base_axis(u, *axis),
                 None => 0.0,
             },
             _ => self.outputs.get(&h).copied().unwrap_or(0.0),
@@ -281,6 +282,17 @@ impl<'c> World<'c> {
         let f = r * nalgebra::Vector3::new(w[0], w[1], w[2]);
         let t = r * nalgebra::Vector3::new(w[3], w[4], w[5]);
         [f.x, f.y, f.z, t.x, t.y, t.z]
+    }
+
+    /// Axis `axis` (0-5, Fx..Tz) of [`Self::base_wrench`], rotating only the force or the
+    /// torque that it is part of (the background task reads six inputs every cycle); the
+    /// same arithmetic, so the same bits.
+    pub fn base_axis(&self, u: usize, axis: usize) -> f64 {
+        let Some(s) = self.ctl.sample(self.units[u].id) else { return 0.0 };
+        let w = s.wrench();
+        let r = self.units[u].frame.rotation;
+        let (k, v) = if axis < 3 { (axis, nalgebra::Vector3::new(w[0], w[1], w[2])) } else { (axis - 3, nalgebra::Vector3::new(w[3], w[4], w[5])) };
+        (r * v)[k.min(2)]
     }
 
     /// Sets arm `u`'s controller task frame.
