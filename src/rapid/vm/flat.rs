@@ -58,6 +58,11 @@ pub enum Op {
     Gt,
     /// `>=`.
     Ge,
+    /// `x{i} OP y{j}` of two num elements in one step: the products of the background
+    /// task's frame rotation and the comparisons of its band test.
+    Elems(Root, u32, Root, u32, Pair),
+    /// `AInput(signal) * c`: the scaled analog reading.
+    AInputTimes(u64, f64),
     /// Logic on the top two truth values.
     And,
     /// `OR`.
@@ -66,6 +71,21 @@ pub enum Op {
     Xor,
     /// `NOT a`.
     Not,
+}
+
+/// The operator of [`Op::Elems`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pair {
+    /// `a * b`.
+    Mul,
+    /// `a < b`.
+    Lt,
+    /// `a <= b`.
+    Le,
+    /// `a > b`.
+    Gt,
+    /// `a >= b`.
+    Ge,
 }
 
 /// A compiled expression.
@@ -168,8 +188,31 @@ fn emit(e: &Expr, want: Kind, ops: &mut Vec<Op>) -> Option<usize> {
             if result != want {
                 return None;
             }
+            let start = ops.len();
             let da = emit(a, operands, ops)?;
+            let mid = ops.len();
             let db = emit(b, operands, ops)?;
+            // two leaves and the operator in one step where the pattern is that common
+            if mid == start + 1 && ops.len() == mid + 1 {
+                let pair = match op {
+                    Op::Mul => Some(Pair::Mul),
+                    Op::Lt => Some(Pair::Lt),
+                    Op::Le => Some(Pair::Le),
+                    Op::Gt => Some(Pair::Gt),
+                    Op::Ge => Some(Pair::Ge),
+                    _ => None,
+                };
+                let fused = match (ops[start], ops[mid], pair) {
+                    (Op::NumElem(r, i), Op::NumElem(q, j), Some(p)) => Some(Op::Elems(r, i, q, j, p)),
+                    (Op::AInput(h), Op::Const(c), Some(Pair::Mul)) => Some(Op::AInputTimes(h, c)),
+                    _ => None,
+                };
+                if let Some(f) = fused {
+                    ops.truncate(start);
+                    ops.push(f);
+                    return Some(1);
+                }
+            }
             ops.push(op);
             Some(da.max(db + 1))
         }
@@ -226,7 +269,26 @@ impl<'w> Task<'w> {
                     },
                     _ => return None,
                 },
+                Op::Elems(r, i, q, j, pair) => {
+                    let elem = |r: Root, k: u32| match slot(r) {
+                        Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
+                            Some(Value::Num(n)) => Some(*n),
+                            _ => None,
+                        },
+                        _ => None,
+                    };
+                    let (a, b) = (elem(r, i)?, elem(q, j)?);
+                    let t = |c: bool| f64::from(u8::from(c));
+                    match pair {
+                        Pair::Mul => a * b,
+                        Pair::Lt => t(a < b),
+                        Pair::Le => t(a <= b),
+                        Pair::Gt => t(a > b),
+                        Pair::Ge => t(a >= b),
+                    }
+                }
                 Op::AInput(h) => w.signal(h),
+                Op::AInputTimes(h, c) => w.signal(h) * c,
                 Op::TestSign(ch) => w.test_signal(ch)?,
                 Op::Neg => {
                     st[sp - 1] = -st[sp - 1];
