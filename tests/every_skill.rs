@@ -4,8 +4,8 @@
 //! `emit-rapid` writes modules for both targets that rapidchecker accepts; and the emitted
 //! modules, run in the RAPID reference interpreter on the same simulator (F/T sensor, the
 //! module's analog-input force path), give the same per-step results (skill, arm, result,
-//! goal) as the skill interpreter: every step on robotware, the steps before the first
-//! Snapfit under the Force Control option (a Snapfit there is an open difference).
+//! goal) as the skill interpreter: every step, on robotware and under the Force Control
+//! option.
 
 #[path = "rapid_common/checker.rs"]
 mod checker;
@@ -156,26 +156,12 @@ fn the_emitted_modules_run_to_the_same_results_as_the_interpreter() {
         assert_eq!(code, 0, "{plan}: {err}");
         let reference = steps(&out);
         assert!(!reference.is_empty());
-        // Under the Force Control option a Snapfit still ends not_snapped on the RAPID engine
-        // (its press becomes a force reference with a band, not the interpreter's
-        // supervised offset motion), and the run stops there: that open difference is left
-        // out by comparing, on force-control, the steps before the first Snapfit.
-        let before_snap = |m: &BTreeMap<u32, (String, String, String)>| -> BTreeMap<u32, (String, String, String)> {
-            m.iter().take_while(|(_, (skill, _, _))| !skill.starts_with("Snapfit ")).map(|(k, v)| (*k, v.clone())).collect()
-        };
-        let targets = ["robotware", "force-control"];
-        for target in targets {
+        for target in ["robotware", "force-control"] {
             let mut r = a.clone();
             r.extend(["--engine", "rapid", "--target", target]);
             let (code, out, err) = skillc(&r);
-            if target == "robotware" {
-                assert_eq!(code, 0, "{plan} on {target}: {out}{err}");
-                assert_eq!(steps(&out), reference, "{plan} {args:?}: the RAPID engine ({target}) and the interpreter differ");
-            } else {
-                let (got, want) = (before_snap(&steps(&out)), before_snap(&reference));
-                assert!(!want.is_empty());
-                assert_eq!(got, want, "{plan} {args:?}: the RAPID engine ({target}) and the interpreter differ before the first Snapfit");
-            }
+            assert_eq!(code, 0, "{plan} on {target}: {out}{err}");
+            assert_eq!(steps(&out), reference, "{plan} {args:?}: the RAPID engine ({target}) and the interpreter differ");
         }
     }
 }

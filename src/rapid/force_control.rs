@@ -68,7 +68,8 @@ pub fn motion(w: &mut Writer, m: &FcMotion) -> Result<(), String> {
         line_axis = Some((i, d));
     }
     // With a turn the wait ends with it (a quarter period of FCRefRot); a line beside the
-    // turn is stretched or the turn slowed, so that both end at the same time.
+    // turn is stretched or the turn slowed, so that both end at the same time. The times
+    // are planned on the template's distance (from the node's start to its setpoint).
     let line_time = line_axis.map(|(_, d): (usize, f64)| d.abs() / m.speed.max(1e-6));
     let (timeout, line_speed, turn) = match (line_time, turn) {
         (Some(lt), Some(t)) => {
@@ -80,6 +81,13 @@ pub fn motion(w: &mut Writer, m: &FcMotion) -> Result<(), String> {
         (Some(lt), None) => (lt * 1.5 + 2.0, m.speed, None),
         (None, None) => (10.0, m.speed, None),
     };
+    // A position setpoint is an absolute task-frame value (as `p_cur.trans.z := 38;` on
+    // RobotWare), and the motion before may have ended elsewhere than its template's end
+    // (a descent stopped by the first contact): the line runs from where the arm is, so
+    // its distance is measured when the block starts, not planned.
+    if line_axis.is_some() {
+        w.line_fmt(format_args!("p_cur := CRobT(\\Tool:={} \\WObj:={});", m.tool, m.wobj));
+    }
     w.line_fmt(format_args!("FCCalib {};", m.load));
     w.line_fmt(format_args!("FCAct {} \\WObj:={};", m.tool, m.wobj));
     let refs: Vec<String> = (6..9)
@@ -89,8 +97,9 @@ pub fn motion(w: &mut Writer, m: &FcMotion) -> Result<(), String> {
     if !refs.is_empty() {
         w.line_fmt(format_args!("FCRefForce {};", refs.join(" ")));
     }
-    if let Some((i, d)) = line_axis {
-        w.line_fmt(format_args!("FCRefLine FC_LIN_{}, {}, {};", ["X", "Y", "Z"][i], num(d), num(line_speed)));
+    if let Some((i, _)) = line_axis {
+        let axis = ["x", "y", "z"][i];
+        w.line_fmt(format_args!("FCRefLine FC_LIN_{}, {} - p_cur.trans.{axis}, {};", axis.to_ascii_uppercase(), num(m.setpoint.value[i]), num(line_speed)));
     }
     if let Some(t) = &turn {
         t.write(w);
