@@ -3,6 +3,13 @@
 //! load and run, as `skillc run --engine rapid` does after linking). Target: the RAPID
 //! engine within 3x of the interpreter. Figures: BENCHMARKS.md, "RAPID reference
 //! interpreter".
+//!
+//! `rapid_parse/example_module` parses the example's emitted motion module (the sensor
+//! wiring, as `skillc run --engine rapid --force-source sensor` emits it) with the reference
+//! interpreter's parser. With `SKILLC_PARSE_RUNS=N` set, the bench instead parses it N times
+//! and exits, for counting instructions (`valgrind --tool=callgrind
+//! --toggle-collect='skillc::rapid::vm::parse::parse_module*'`); figures: BENCHMARKS.md,
+//! "RAPID parse".
 
 use std::hint::black_box;
 
@@ -13,6 +20,7 @@ use skillc::interp::{self, NoTrace, RunOptions, RunOutcome};
 use skillc::program::Program;
 use skillc::rapid::adapt::Setup as RapidSetup;
 use skillc::rapid::vm::engine::{self, ForceWiring};
+use skillc::rapid::vm::parse::parse_module;
 use skillc::rapid::Target;
 use skillc::sim::{Scene, SimConfig, Simulator};
 
@@ -51,5 +59,28 @@ fn engines(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, engines);
+/// The example's motion module as the rapid engine emits it with the F/T sensor.
+fn example_module() -> String {
+    let p = example();
+    let scene = Scene::parse(SCENE).expect("scene");
+    let s = sim(&p, &scene);
+    let prepared = engine::prepare(&p, &Cell::default_dual_arm(), &RapidSetup::default(), Target::Robotware, ForceWiring::Sensor, &s).expect("emits");
+    prepared.emitted.main.text
+}
+
+fn parse(c: &mut Criterion) {
+    let text = example_module();
+    if let Some(runs) = std::env::var("SKILLC_PARSE_RUNS").ok().and_then(|v| v.parse::<usize>().ok()) {
+        for _ in 0..runs {
+            black_box(parse_module(black_box(&text)).expect("the example module parses"));
+        }
+        eprintln!("parsed the {} byte module {runs} times", text.len());
+        std::process::exit(0);
+    }
+    let mut g = c.benchmark_group("rapid_parse");
+    g.bench_function("example_module", |b| b.iter(|| parse_module(black_box(&text)).expect("the example module parses")));
+    g.finish();
+}
+
+criterion_group!(benches, parse, engines);
 criterion_main!(benches);
