@@ -2,11 +2,13 @@
 //! (grammar/rapid.pest), never the emitter's model.
 //!
 //! The driver checks the size, runs the nesting pre-scan ([`scan::nesting`]), parses the
-//! `MODULE` head, then one module item (data declaration, routine, `ENDMODULE`) at a time
-//! from where the last one ended, and builds each item's AST ([`build`]) before the next
-//! parse. Pest's token queue so holds one routine, not the module; nothing recurses deeper
-//! than the nesting limit; positions come from a line index in O(log n) each. Parse time is
-//! linear in the text (`tests/fuzz_regressions.rs` holds it to that).
+//! `MODULE` head, then the module items (a run of up to 64 data declarations, a routine,
+//! `ENDMODULE`) from where the last ones ended, and builds their AST ([`build`]) before the
+//! next parse. Pest's token queue so holds one routine, not the module; nothing recurses
+//! deeper than the nesting limit; positions come from a line index, each in O(log n) (or a
+//! few steps from the previous one). Parse time is linear in the text
+//! (`tests/fuzz_regressions.rs` holds it to that). Pest reads the text as
+//! [`scan::for_grammar`] gives it; messages quote the text itself.
 //!
 //! The first problem ends the parse: the interpreter refuses a module that does not parse,
 //! so a list of errors would buy nothing. A failed parse is explained from where pest
@@ -80,7 +82,8 @@ pub fn parse_module_with(text: &str, limits: Limits) -> Result<ast::Module, Pars
         });
     }
     let positions = Positions::new(text);
-    let driver = Driver { text, positions: &positions, limits };
+    let grammar = scan::for_grammar(text);
+    let driver = Driver { text, grammar: &grammar, positions: &positions, limits };
     if let Some(deep) = scan::nesting(text, limits.max_nesting) {
         return Err(driver.error(
             ErrorKind::TooDeep,
@@ -93,9 +96,11 @@ pub fn parse_module_with(text: &str, limits: Limits) -> Result<ast::Module, Pars
     driver.module()
 }
 
-/// One parse: the text, its line index, the limits.
+/// One parse: the text, as the grammar reads it ([`scan::for_grammar`]), its line index,
+/// the limits.
 struct Driver<'a> {
     text: &'a str,
+    grammar: &'a str,
     positions: &'a Positions,
     limits: Limits,
 }
@@ -113,27 +118,37 @@ impl<'a> Driver<'a> {
         let mut module = ast::Module { name, attributes, data: Vec::new(), routines: Vec::new() };
         let mut at = head.as_span().end();
         loop {
-            let item = self.parse(Rule::module_item, at)?;
+            // A run of data declarations comes in one parse; where `module_items` fails,
+            // `module_item` (the same first item) explains why.
+            let src = self.grammar.get(at..).unwrap_or("");
+            let items = match RapidParser::parse(Rule::module_items, src) {
+                Ok(items) => items,
+                Err(_) => return Err(self.parse(Rule::module_item, at).err().unwrap_or_else(|| self.syntax(at, BTreeSet::new()))),
+            };
             let b = self.builder(at);
-            match item.as_rule() {
-                Rule::module_end => return Ok(module),
-                Rule::data_decl => module.data.push(b.data_decl(item.clone(), false)?),
-                _ => module.routines.push(b.routine(item.clone())?),
+            let mut end = at;
+            for item in items {
+                match item.as_rule() {
+                    Rule::module_end => return Ok(module),
+                    Rule::data_decl => module.data.push(b.data_decl(item.clone(), false)?),
+                    _ => module.routines.push(b.routine(item.clone())?),
+                }
+                end = at + item.as_span().end();
             }
             // Every item holds at least its keyword, so this always moves on.
-            at += item.as_span().end().max(1);
+            at = end.max(at + 1);
         }
     }
 
     fn builder(&self, base: usize) -> build::Builder<'a> {
-        build::Builder { base, positions: self.positions, limits: self.limits }
+        build::Builder { base, text: self.text, positions: self.positions, limits: self.limits, line: std::cell::Cell::new(0) }
     }
 
     /// Parses `rule` on the text from `base`: its first pair (offsets relative to `base`).
     fn parse(&self, rule: Rule, base: usize) -> Result<Pair<'a, Rule>, ParseError> {
-        let src = self.text.get(base..).unwrap_or("");
+        let src = self.grammar.get(base..).unwrap_or("");
         match RapidParser::parse(rule, src) {
-            Ok(mut pairs) => pairs.next().ok_or_else(|| self.syntax(base, BTreeSet::new(), false)),
+            Ok(mut pairs) => pairs.next().ok_or_else(|| self.syntax(base, BTreeSet::new())),
             Err(e) => Err(self.explain(rule, base, &e)),
         }
     }
@@ -149,8 +164,8 @@ impl<'a> Driver<'a> {
                 InputLocation::Pos(p) => p,
                 InputLocation::Span((s, _)) => s,
             };
-        let (positives, keyword_refused) = match &e.variant {
-            ErrorVariant::ParsingError { positives, negatives } => (positives.clone(), negatives.contains(&Rule::keyword)),
+        let positives = match &e.variant {
+            ErrorVariant::ParsingError { positives, .. } => positives.clone(),
             // Pest's own stack guard: the pre-scan should have stopped this text first.
             ErrorVariant::CustomError { message } => {
                 return self.error(
@@ -166,6 +181,10 @@ impl<'a> Driver<'a> {
             return u;
         }
         let mut expected: BTreeSet<&'static str> = positives.iter().filter_map(|r| describe(*r)).collect();
+        // After an operand one rule tries both `.name` and `{index}`.
+        if positives.contains(&Rule::postfix) {
+            expected.insert("`{`");
+        }
         // Pest names the rules that failed; with error detail it also knows the furthest
         // literal it tried (`;`, `:=`, `)`), which is often the better answer.
         let (apos, tokens) = self.literal_attempts(rule, base);
@@ -173,18 +192,18 @@ impl<'a> Driver<'a> {
             if let Some(u) = self.unsupported(apos) {
                 return u;
             }
-            return self.syntax(apos, tokens, false);
+            return self.syntax(apos, tokens);
         }
         if apos == epos {
             expected.extend(tokens);
         }
-        self.syntax(epos, expected, keyword_refused)
+        self.syntax(epos, expected)
     }
 
     /// Re-parses with pest's error detail on: the position of the furthest literal token
     /// tried and the punctuation expected there.
     fn literal_attempts(&self, rule: Rule, base: usize) -> (usize, BTreeSet<&'static str>) {
-        let src = self.text.get(base..).unwrap_or("");
+        let src = self.grammar.get(base..).unwrap_or("");
         // A poisoned lock only means another parse panicked; the flag is still usable.
         let _guard = crate::parse::DETAIL.lock().unwrap_or_else(|e| e.into_inner());
         pest::set_error_detail(true);
@@ -196,7 +215,7 @@ impl<'a> Driver<'a> {
     }
 
     /// A syntax error at `at`: what was expected there and what was found.
-    fn syntax(&self, at: usize, mut expected: BTreeSet<&'static str>, keyword_refused: bool) -> ParseError {
+    fn syntax(&self, at: usize, mut expected: BTreeSet<&'static str>) -> ParseError {
         // Postfix forms fit after nearly any operand; they only add noise beside the real
         // alternatives.
         if expected.iter().any(|e| !NOISE.contains(e)) {
@@ -210,7 +229,7 @@ impl<'a> Driver<'a> {
         let list = join(&expected);
         let word = self.text.get(span.start..span.end).unwrap_or("");
         let closes = span.is_empty() || (word.len() > 3 && word.get(..3).is_some_and(|p| p.eq_ignore_ascii_case("END")) && is_reserved(word));
-        let help = if expected.contains("a name") && (keyword_refused || is_reserved(word)) {
+        let help = if expected.contains("a name") && is_reserved(word) {
             format!("`{word}` is a reserved word of RAPID and cannot be used as a name")
         } else if let Some(end) = expected.iter().filter(|_| closes).find_map(|e| BLOCK_ENDS.iter().find(|(k, _)| k == e)) {
             format!("{} (a block left open before this point?)", end.1)
@@ -360,12 +379,11 @@ fn join(set: &BTreeSet<&'static str>) -> String {
     }
 }
 
-/// A reader's name for what a rule matches.
+/// A reader's name for what a rule matches (`postfix` is also a `{`, see [`Driver::explain`]).
 fn describe(r: Rule) -> Option<&'static str> {
     Some(match r {
         Rule::EOI => "end of file",
         Rule::ident | Rule::named => "a name",
-        Rule::keyword => "a name",
         Rule::kw_module | Rule::module_head => "`MODULE`",
         Rule::module_end | Rule::kw_endmodule => "`ENDMODULE`",
         Rule::module_attrs => "`(`",
@@ -385,7 +403,7 @@ fn describe(r: Rule) -> Option<&'static str> {
         Rule::retry_stmt | Rule::trynext_stmt | Rule::exit_stmt | Rule::name_stmt | Rule::block => "a statement",
         // The keywords that start a statement.
         Rule::kw_if | Rule::kw_for | Rule::kw_while | Rule::kw_test | Rule::kw_return | Rule::kw_raise => "a statement",
-        Rule::kw_retry | Rule::kw_trynext | Rule::kw_exit => "a statement",
+        Rule::kw_retry | Rule::kw_trynext | Rule::kw_exit | Rule::stmt_keyword | Rule::simple_keyword => "a statement",
         Rule::then_block | Rule::kw_then => "`THEN`",
         Rule::elseif_part | Rule::kw_elseif => "`ELSEIF`",
         Rule::else_part | Rule::kw_else => "`ELSE`",
@@ -400,16 +418,16 @@ fn describe(r: Rule) -> Option<&'static str> {
         Rule::default_arm | Rule::kw_default => "`DEFAULT`",
         Rule::kw_endtest => "`ENDTEST`",
         Rule::assign_tail => "`:=`",
-        Rule::call_tail | Rule::req_arg => "an argument",
-        Rule::opt_arg | Rule::opt_name => "an optional argument `\\Name`",
+        Rule::call_tail => "an argument",
+        Rule::opt_arg => "an optional argument `\\Name`",
         Rule::expr | Rule::init | Rule::dims => "an expression",
-        Rule::op_neg | Rule::op_plus | Rule::op_not | Rule::paren | Rule::aggregate | Rule::num | Rule::string => "an expression",
+        Rule::prefix_op | Rule::paren | Rule::aggregate | Rule::num | Rule::string => "an expression",
         Rule::kw_true | Rule::kw_false => "an expression",
         Rule::str_inner => "a string",
-        Rule::op_or | Rule::op_xor | Rule::op_and | Rule::op_le | Rule::op_ne | Rule::op_lt | Rule::op_ge | Rule::op_gt => "an operator",
-        Rule::op_eq | Rule::op_add | Rule::op_sub | Rule::op_mul | Rule::op_div | Rule::op_intdiv | Rule::op_mod => "an operator",
+        Rule::infix_op => "an operator",
         Rule::component => "`.`",
         Rule::index => "`{`",
+        Rule::postfix => "`.`",
         Rule::call_args => "`(`",
         _ => return None,
     })

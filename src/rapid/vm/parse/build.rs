@@ -2,15 +2,16 @@
 //! so a child that is not where the grammar puts it is a bug reported as a syntax error,
 //! never a panic. Keyword pairs are only there for error messages and are skipped.
 //!
-//! Expressions arrive as flat operand-operator sequences and get RAPID's precedence from
-//! pest's Pratt parser. Each built expression carries its tree depth, checked against
+//! Expressions arrive as flat operand-operator sequences and get RAPID's precedence by
+//! precedence climbing ([`Builder::climb`], as pest's Pratt parser would, without its table
+//! look-ups). Each built expression carries its tree depth, checked against
 //! [`Limits::max_expr_depth`] as it grows, so no tree deeper than the limit is ever made
 //! (dropping or walking one would recurse once per level).
 
-use std::sync::OnceLock;
+use std::cell::Cell;
+use std::iter::Peekable;
 
-use pest::iterators::Pair;
-use pest::pratt_parser::{Assoc, Op, PrattParser};
+use pest::iterators::{Pair, Pairs};
 
 use super::{ErrorKind, Limits, ParseError, Positions, Rule};
 use crate::rapid::vm::ast::*;
@@ -20,10 +21,14 @@ use crate::span::Span;
 pub(super) struct Builder<'a> {
     /// Where the item's text starts: pair offsets are relative to it.
     pub base: usize,
+    /// The module text (pairs hold the grammar's copy, which differs in strings and comments).
+    pub text: &'a str,
     /// The text's line index.
     pub positions: &'a Positions,
     /// The depth bound of expressions.
     pub limits: Limits,
+    /// The line of the last position looked up ([`Positions::pos_near`]).
+    pub line: Cell<usize>,
 }
 
 type R<T> = Result<T, ParseError>;
@@ -34,29 +39,6 @@ struct Built {
     expr: Expr,
     depth: usize,
     bare_comparison: bool,
-}
-
-fn pratt() -> &'static PrattParser<Rule> {
-    static PRATT: OnceLock<PrattParser<Rule>> = OnceLock::new();
-    PRATT.get_or_init(|| {
-        PrattParser::new()
-            .op(Op::infix(Rule::op_or, Assoc::Left) | Op::infix(Rule::op_xor, Assoc::Left))
-            .op(Op::infix(Rule::op_and, Assoc::Left))
-            .op(Op::prefix(Rule::op_not))
-            .op(Op::infix(Rule::op_lt, Assoc::Left)
-                | Op::infix(Rule::op_le, Assoc::Left)
-                | Op::infix(Rule::op_eq, Assoc::Left)
-                | Op::infix(Rule::op_ne, Assoc::Left)
-                | Op::infix(Rule::op_ge, Assoc::Left)
-                | Op::infix(Rule::op_gt, Assoc::Left))
-            .op(Op::infix(Rule::op_add, Assoc::Left) | Op::infix(Rule::op_sub, Assoc::Left))
-            .op(Op::infix(Rule::op_mul, Assoc::Left)
-                | Op::infix(Rule::op_div, Assoc::Left)
-                | Op::infix(Rule::op_intdiv, Assoc::Left)
-                | Op::infix(Rule::op_mod, Assoc::Left))
-            .op(Op::prefix(Rule::op_neg) | Op::prefix(Rule::op_plus))
-            .op(Op::postfix(Rule::component) | Op::postfix(Rule::index))
-    })
 }
 
 /// Keyword pairs, kept by the grammar for its error messages only.
@@ -112,7 +94,7 @@ impl Builder<'_> {
 
     /// Position of the first byte of `p`.
     pub fn pos(&self, p: &Pair<'_, Rule>) -> Pos {
-        self.positions.pos(self.offset(p))
+        self.positions.pos_near(self.offset(p), &self.line)
     }
 
     /// A name pair as an [`Ident`].
@@ -249,7 +231,12 @@ impl Builder<'_> {
     // ------------------------------------------------------------ statements
 
     fn block(&self, p: Pair<'_, Rule>) -> R<Vec<Stmt>> {
-        p.into_inner().map(|s| self.stmt(s)).collect()
+        let pairs = p.into_inner();
+        let mut stmts = Vec::with_capacity(pairs.len());
+        for s in pairs {
+            stmts.push(self.stmt(s)?);
+        }
+        Ok(stmts)
     }
 
     fn stmt(&self, p: Pair<'_, Rule>) -> R<Stmt> {
@@ -347,7 +334,7 @@ impl Builder<'_> {
         for c in tail.into_inner() {
             match c.as_rule() {
                 Rule::expr => value = Some(self.expr(c)?),
-                _ => target = self.postfix(Ok(target), c)?,
+                _ => target = self.postfix(target, c)?,
             }
         }
         let value = value.ok_or_else(|| self.missing(&p, "value"))?;
@@ -356,30 +343,30 @@ impl Builder<'_> {
 
     /// The arguments among the children of `p` (a call tail or a call's parentheses).
     fn args(&self, p: Pair<'_, Rule>) -> R<Vec<Arg>> {
-        self.built_args(p).map(|v| v.into_iter().map(|(a, _)| a).collect())
+        self.built_args(p).map(|(args, _)| args)
     }
 
-    /// Arguments with the depth of their values.
-    fn built_args(&self, p: Pair<'_, Rule>) -> R<Vec<(Arg, usize)>> {
-        p.into_inner()
-            .map(|a| {
-                let pos = self.pos(&a);
-                match a.as_rule() {
-                    Rule::opt_arg => {
-                        let mut it = a.clone().into_inner();
-                        let opt = self.next(&mut it, &a, "name")?;
-                        let name = self.ident(&self.next(&mut opt.clone().into_inner(), &opt, "name")?);
-                        let value = it.next().map(|e| self.expr_built(e)).transpose()?;
-                        let depth = value.as_ref().map_or(0, |v| v.depth);
-                        Ok((Arg { kind: ArgKind::Optional { name, value: value.map(|v| v.expr) }, pos }, depth))
-                    }
-                    _ => {
-                        let v = self.expr_built(self.next(&mut a.clone().into_inner(), &a, "value")?)?;
-                        Ok((Arg { kind: ArgKind::Required(v.expr), pos }, v.depth))
-                    }
-                }
-            })
-            .collect()
+    /// Arguments, and the greatest depth of their values.
+    fn built_args(&self, p: Pair<'_, Rule>) -> R<(Vec<Arg>, usize)> {
+        let pairs = p.into_inner();
+        let mut args = Vec::with_capacity(pairs.len());
+        let mut depth = 0;
+        for a in pairs {
+            let pos = self.pos(&a);
+            // A required argument is its expression (`req_arg` is silent).
+            if a.as_rule() != Rule::opt_arg {
+                let v = self.expr_built(a)?;
+                depth = depth.max(v.depth);
+                args.push(Arg { kind: ArgKind::Required(v.expr), pos });
+                continue;
+            }
+            let mut it = a.clone().into_inner();
+            let name = self.ident(&self.next(&mut it, &a, "name")?);
+            let value = it.next().map(|e| self.expr_built(e)).transpose()?;
+            depth = depth.max(value.as_ref().map_or(0, |v| v.depth));
+            args.push(Arg { kind: ArgKind::Optional { name, value: value.map(|v| v.expr) }, pos });
+        }
+        Ok((args, depth))
     }
 
     // ------------------------------------------------------------ expressions
@@ -390,62 +377,95 @@ impl Builder<'_> {
     }
 
     fn expr_built(&self, p: Pair<'_, Rule>) -> R<Built> {
-        pratt()
-            .map_primary(|p| self.primary(p))
-            .map_prefix(|op, rhs| {
-                let rhs = rhs?;
-                let un = match op.as_rule() {
-                    Rule::op_neg => UnOp::Neg,
-                    Rule::op_plus => UnOp::Plus,
-                    _ => UnOp::Not,
-                };
-                let depth = self.deeper(&op, rhs.depth)?;
-                Ok(Built { expr: Expr { kind: ExprKind::Unary(un, Box::new(rhs.expr)), pos: self.pos(&op) }, depth, bare_comparison: false })
-            })
-            .map_postfix(|lhs, op| self.postfix(lhs, op))
-            .map_infix(|lhs, op, rhs| {
-                let (lhs, rhs) = (lhs?, rhs?);
-                let bin = binop(op.as_rule());
-                let comparison = matches!(bin, BinOp::Lt | BinOp::Le | BinOp::Eq | BinOp::Ne | BinOp::Ge | BinOp::Gt);
-                if comparison && (lhs.bare_comparison || rhs.bare_comparison) {
-                    return Err(self.error(
-                        ErrorKind::Syntax,
-                        &op,
-                        "comparisons do not chain".to_string(),
-                        "a comparison's operands are not comparisons; join them with AND, or put one in parentheses",
-                    ));
+        self.climb(&p, &mut p.clone().into_inner().peekable(), 0)
+    }
+
+    /// The operands and operators from `pairs` that bind tighter than `rbp` (precedence
+    /// climbing): a prefix operator takes what binds tighter than itself, an infix
+    /// operator what binds tighter than itself on its right (all are left-associative).
+    fn climb(&self, parent: &Pair<'_, Rule>, pairs: &mut Peekable<Pairs<'_, Rule>>, rbp: u8) -> R<Built> {
+        let first = self.next(pairs, parent, "operand")?;
+        let mut lhs = if first.as_rule() == Rule::prefix_op {
+            let (un, prec) = match first.as_str().as_bytes()[0] {
+                b'-' => (UnOp::Neg, PREC_SIGN),
+                b'+' => (UnOp::Plus, PREC_SIGN),
+                _ => (UnOp::Not, PREC_NOT),
+            };
+            let rhs = self.climb(parent, pairs, prec - 1)?;
+            let depth = self.deeper(&first, rhs.depth)?;
+            Built { expr: Expr { kind: ExprKind::Unary(un, Box::new(rhs.expr)), pos: self.pos(&first) }, depth, bare_comparison: false }
+        } else {
+            self.primary(first)?
+        };
+        loop {
+            let (op, prec) = match pairs.peek() {
+                None => return Ok(lhs),
+                Some(op) if op.as_rule() == Rule::infix_op => {
+                    let bin = binop(op.as_str());
+                    (Some(bin), infix_prec(bin))
                 }
-                let depth = self.deeper(&op, lhs.depth.max(rhs.depth))?;
-                let pos = lhs.expr.pos;
-                Ok(Built { expr: Expr { kind: ExprKind::Binary(bin, Box::new(lhs.expr), Box::new(rhs.expr)), pos }, depth, bare_comparison: comparison })
-            })
-            .parse(p.into_inner())
+                Some(_) => (None, PREC_POSTFIX),
+            };
+            if rbp >= prec {
+                return Ok(lhs);
+            }
+            let Some(pair) = pairs.next() else { return Ok(lhs) };
+            let Some(bin) = op else {
+                lhs = self.postfix(lhs, pair)?;
+                continue;
+            };
+            let rhs = self.climb(parent, pairs, prec)?;
+            let comparison = prec == PREC_COMPARE;
+            if comparison && (lhs.bare_comparison || rhs.bare_comparison) {
+                return Err(self.error(
+                    ErrorKind::Syntax,
+                    &pair,
+                    "comparisons do not chain".to_string(),
+                    "a comparison's operands are not comparisons; join them with AND, or put one in parentheses",
+                ));
+            }
+            let depth = self.deeper(&pair, lhs.depth.max(rhs.depth))?;
+            let pos = lhs.expr.pos;
+            lhs = Built { expr: Expr { kind: ExprKind::Binary(bin, Box::new(lhs.expr), Box::new(rhs.expr)), pos }, depth, bare_comparison: comparison };
+        }
     }
 
     /// One more level over `depth`, refused past the limit.
     fn deeper(&self, at: &Pair<'_, Rule>, depth: usize) -> R<usize> {
+        self.deeper_at(self.span(at), depth)
+    }
+
+    /// [`Builder::deeper`], for the construct at `span`.
+    fn deeper_at(&self, span: Span, depth: usize) -> R<usize> {
         let d = depth + 1;
         if d > self.limits.max_expr_depth {
-            return Err(self.error(
-                ErrorKind::TooDeep,
-                at,
-                format!("expression nested deeper than {} levels", self.limits.max_expr_depth),
-                "split the expression with a variable for a part of it",
-            ));
+            return Err(ParseError {
+                kind: ErrorKind::TooDeep,
+                message: format!("expression nested deeper than {} levels", self.limits.max_expr_depth),
+                help: "split the expression with a variable for a part of it".to_string(),
+                pos: self.positions.pos(span.start),
+                span,
+                label: "here".to_string(),
+            });
         }
         Ok(d)
     }
 
-    fn postfix(&self, lhs: R<Built>, op: Pair<'_, Rule>) -> R<Built> {
-        let lhs = lhs?;
+    fn postfix(&self, lhs: Built, op: Pair<'_, Rule>) -> R<Built> {
         let pos = lhs.expr.pos;
-        match op.as_rule() {
-            Rule::component => {
+        // An assignment target has `component` and `index`; an operand `postfix`, either.
+        let component = match op.as_rule() {
+            Rule::component => true,
+            Rule::index => false,
+            _ => op.as_str().starts_with('.'),
+        };
+        match component {
+            true => {
                 let field = self.ident(&self.next(&mut op.clone().into_inner(), &op, "component")?);
                 let depth = self.deeper(&op, lhs.depth)?;
                 Ok(Built { expr: Expr { kind: ExprKind::Component(Box::new(lhs.expr), field), pos }, depth, bare_comparison: false })
             }
-            _ => {
+            false => {
                 let mut depth = lhs.depth;
                 let mut indices = Vec::new();
                 for e in op.clone().into_inner() {
@@ -485,7 +505,10 @@ impl Builder<'_> {
                 Ok(n) if n.is_finite() => leaf(ExprKind::Num(n)),
                 _ => Err(self.error(ErrorKind::Syntax, &p, format!("number `{}` out of range", p.as_str()), "RAPID numbers are finite")),
             },
-            Rule::string => leaf(ExprKind::Str(unescape(p.into_inner().next().map_or("", |s| s.as_str())))),
+            Rule::string => {
+                let inner = p.into_inner().next().map(|s| s.as_span());
+                leaf(ExprKind::Str(unescape(inner.and_then(|s| self.text.get(self.base + s.start()..self.base + s.end())).unwrap_or(""))))
+            }
             Rule::kw_true => leaf(ExprKind::Bool(true)),
             Rule::kw_false => leaf(ExprKind::Bool(false)),
             Rule::named => {
@@ -494,9 +517,10 @@ impl Builder<'_> {
                 match it.next() {
                     None => leaf(ExprKind::Name(name)),
                     Some(call) => {
-                        let args = self.built_args(call)?;
-                        let depth = self.deeper(&p, args.iter().map(|a| a.1).max().unwrap_or(0))?;
-                        let args = args.into_iter().map(|a| a.0).collect();
+                        // The call ends at its `)`; the pair goes on over the blanks after it.
+                        let span = Span::new(self.offset(&p), self.base + call.as_span().end());
+                        let (args, depth) = self.built_args(call)?;
+                        let depth = self.deeper_at(span, depth)?;
                         Ok(Built { expr: Expr { kind: ExprKind::Call { name, args }, pos }, depth, bare_comparison: false })
                     }
                 }
@@ -506,23 +530,45 @@ impl Builder<'_> {
     }
 }
 
-fn binop(r: Rule) -> BinOp {
-    match r {
-        Rule::op_or => BinOp::Or,
-        Rule::op_xor => BinOp::Xor,
-        Rule::op_and => BinOp::And,
-        Rule::op_lt => BinOp::Lt,
-        Rule::op_le => BinOp::Le,
-        Rule::op_eq => BinOp::Eq,
-        Rule::op_ne => BinOp::Ne,
-        Rule::op_ge => BinOp::Ge,
-        Rule::op_gt => BinOp::Gt,
-        Rule::op_add => BinOp::Add,
-        Rule::op_sub => BinOp::Sub,
-        Rule::op_mul => BinOp::Mul,
-        Rule::op_div => BinOp::Div,
-        Rule::op_intdiv => BinOp::IntDiv,
+// Binding powers, loosest first: OR XOR, AND, NOT, comparisons, + -, * / DIV MOD, unary
+// - +, then components and indices.
+const PREC_OR: u8 = 10;
+const PREC_AND: u8 = 20;
+const PREC_NOT: u8 = 30;
+const PREC_COMPARE: u8 = 40;
+const PREC_ADD: u8 = 50;
+const PREC_MUL: u8 = 60;
+const PREC_SIGN: u8 = 70;
+const PREC_POSTFIX: u8 = 80;
+
+/// The operator an `infix_op` pair spells.
+fn binop(op: &str) -> BinOp {
+    match op.as_bytes() {
+        b"<=" => BinOp::Le,
+        b"<>" => BinOp::Ne,
+        b"<" => BinOp::Lt,
+        b">=" => BinOp::Ge,
+        b">" => BinOp::Gt,
+        b"=" => BinOp::Eq,
+        b"+" => BinOp::Add,
+        b"-" => BinOp::Sub,
+        b"*" => BinOp::Mul,
+        b"/" => BinOp::Div,
+        [b'o' | b'O', ..] => BinOp::Or,
+        [b'x' | b'X', ..] => BinOp::Xor,
+        [b'a' | b'A', ..] => BinOp::And,
+        [b'd' | b'D', ..] => BinOp::IntDiv,
         _ => BinOp::Mod,
+    }
+}
+
+fn infix_prec(op: BinOp) -> u8 {
+    match op {
+        BinOp::Or | BinOp::Xor => PREC_OR,
+        BinOp::And => PREC_AND,
+        BinOp::Lt | BinOp::Le | BinOp::Eq | BinOp::Ne | BinOp::Ge | BinOp::Gt => PREC_COMPARE,
+        BinOp::Add | BinOp::Sub => PREC_ADD,
+        BinOp::Mul | BinOp::Div | BinOp::IntDiv | BinOp::Mod => PREC_MUL,
     }
 }
 

@@ -1,5 +1,6 @@
 //! Linear passes over the raw module text that the grammar relies on: byte offsets to
-//! line and column, and the nesting pre-scan that keeps pest's recursion bounded.
+//! line and column, the ASCII copy the grammar reads, and the nesting pre-scan that keeps
+//! pest's recursion bounded.
 
 use crate::rapid::vm::ast::Pos;
 
@@ -30,12 +31,60 @@ impl Positions {
 
     /// The position of byte `offset` (clamped to the text).
     pub fn pos(&self, offset: usize) -> Pos {
-        let line = self.starts.partition_point(|&s| s <= offset).saturating_sub(1);
+        self.pos_near(offset, &std::cell::Cell::new(0))
+    }
+
+    /// [`Positions::pos`], starting from the line in `hint` and leaving the found line
+    /// there: a walk over the syntax tree asks for nearly ascending offsets, most on the
+    /// line of the previous one or a few lines on, so it looks at a few line starts
+    /// instead of searching them all.
+    pub fn pos_near(&self, offset: usize, hint: &std::cell::Cell<usize>) -> Pos {
+        let starts_after = |l: usize| self.starts.get(l + 1).is_none_or(|&s| s > offset);
+        let mut line = hint.get().min(self.starts.len() - 1);
+        if self.starts[line] > offset {
+            line = self.starts.partition_point(|&s| s <= offset).saturating_sub(1);
+        } else {
+            let mut steps = 0;
+            while !starts_after(line) {
+                line += 1;
+                steps += 1;
+                if steps == 4 {
+                    line = self.starts.partition_point(|&s| s <= offset).saturating_sub(1);
+                    break;
+                }
+            }
+        }
+        hint.set(line);
         let start = self.starts.get(line).copied().unwrap_or(0);
         let before = |o: usize| self.continuation.partition_point(|&c| c < o);
         let chars = offset.saturating_sub(start) - (before(offset) - before(start));
         Pos { line: clamp(line + 1), col: clamp(chars + 1) }
     }
+}
+
+/// The text as the grammar reads it: the same bytes, but for the few that the grammar treats
+/// alike. A tab becomes a blank; another control character (but for a line feed and a
+/// carriage return) and every byte of a non-ASCII character become `#`, which no rule
+/// accepts outside strings and comments and which strings and comments take like any other
+/// character; the byte-order mark U+FEFF, a blank to the grammar, becomes three blanks. So
+/// the grammar sees ASCII only and every parse goes as on the original text, at the same
+/// byte offsets: it tells blanks by one character range and name characters by one Unicode
+/// class (grammar/rapid.pest). Borrowed when nothing changes, as for emitted modules.
+pub fn for_grammar(text: &str) -> std::borrow::Cow<'_, str> {
+    let plain = |b: u8| b == b'\n' || b == b'\r' || (b' '..0x7F).contains(&b);
+    // In blocks without an early exit, which the compiler turns into vector instructions.
+    if text.as_bytes().chunks(64).all(|block| block.iter().fold(true, |all, &b| all & plain(b))) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '\t' | '\u{FEFF}' => (0..c.len_utf8()).for_each(|_| out.push(' ')),
+            c if c.is_ascii() && plain(c as u8) => out.push(c),
+            c => (0..c.len_utf8()).for_each(|_| out.push('#')),
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 fn clamp(n: usize) -> u32 {
@@ -56,9 +105,9 @@ pub struct TooDeep {
 /// `DO`, `TEST`) and the current run of prefix operators (`-`, `+`, `NOT` in a row) add up
 /// to more than `max`, outside strings and comments.
 ///
-/// Every recursive rule of grammar/rapid.pest goes through a bracket or a block, and the
-/// Pratt parser recurses once per prefix operator, so this bounds the parser's stack and
-/// the builder's. The count is lexical and errs high (a closer of the wrong kind still
+/// Every recursive rule of grammar/rapid.pest goes through a bracket, a block or a prefix
+/// operator (an operand after one), and the builder's precedence climbing recurses once
+/// per prefix operator, so this bounds the parser's stack and the builder's. The count is lexical and errs high (a closer of the wrong kind still
 /// closes; a compact `IF c stmt` opens nothing; a binary `-` starts a run): it never lets
 /// through a text that nests deeper than `max` in the grammar. Strings end at a single
 /// quote or at the end of the line, as in the grammar, so no bracket in a string counts.
@@ -125,22 +174,23 @@ pub fn nesting(text: &str, max: usize) -> Option<TooDeep> {
                 len = j - i;
                 let word = &b[i..j];
                 let is = |k: &str| word.eq_ignore_ascii_case(k.as_bytes());
-                if is("IF") {
-                    if_pending = true;
-                } else if is("ELSEIF") {
-                    if_pending = false;
-                } else if is("THEN") {
-                    if std::mem::take(&mut if_pending) {
+                // By first letter: most words (names) are none of these.
+                match c | 0x20 {
+                    b'i' if is("IF") => if_pending = true,
+                    b'e' if is("ELSEIF") => if_pending = false,
+                    b't' if is("THEN") => {
+                        if std::mem::take(&mut if_pending) {
+                            blocks += 1;
+                            opens = true;
+                        }
+                    }
+                    b'd' | b't' if is("DO") || is("TEST") => {
                         blocks += 1;
                         opens = true;
                     }
-                } else if is("DO") || is("TEST") {
-                    blocks += 1;
-                    opens = true;
-                } else if is("ENDIF") || is("ENDFOR") || is("ENDWHILE") || is("ENDTEST") {
-                    blocks = blocks.saturating_sub(1);
-                } else if is("NOT") {
-                    prefix = true;
+                    b'e' if is("ENDIF") || is("ENDFOR") || is("ENDWHILE") || is("ENDTEST") => blocks = blocks.saturating_sub(1),
+                    b'n' if is("NOT") => prefix = true,
+                    _ => {}
                 }
             }
             _ => {}
@@ -168,6 +218,20 @@ mod tests {
         assert_eq!(p.pos(text.find('x').unwrap_or(0)), Pos { line: 2, col: 5 });
         assert_eq!(p.pos(text.len() - 1), Pos { line: 4, col: 1 });
         assert_eq!(p.pos(text.len()), Pos { line: 4, col: 2 });
+        // From any starting line, forwards and backwards, far and near.
+        let hint = std::cell::Cell::new(0);
+        for o in [0, 3, 8, 9, 10, text.len() - 1, text.len(), 2, 0, text.len(), 5] {
+            assert_eq!(p.pos_near(o, &hint), p.pos(o), "offset {o}");
+        }
+    }
+
+    #[test]
+    fn the_grammar_reads_ascii_of_the_same_length() {
+        assert!(matches!(for_grammar("MODULE m\r\n  ! x\n"), std::borrow::Cow::Borrowed(_)));
+        let text = "a\tb\u{FEFF}\u{b}\"é€\"\u{7f}";
+        let g = for_grammar(text);
+        assert_eq!(g.len(), text.len());
+        assert_eq!(g, "a b   #\"#####\"#");
     }
 
     #[test]
