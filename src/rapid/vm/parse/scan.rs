@@ -174,23 +174,22 @@ pub fn nesting(text: &str, max: usize) -> Option<TooDeep> {
                 len = j - i;
                 let word = &b[i..j];
                 let is = |k: &str| word.eq_ignore_ascii_case(k.as_bytes());
-                // By first letter: most words (names) are none of these.
-                match c | 0x20 {
-                    b'i' if is("IF") => if_pending = true,
-                    b'e' if is("ELSEIF") => if_pending = false,
-                    b't' if is("THEN") => {
-                        if std::mem::take(&mut if_pending) {
-                            blocks += 1;
-                            opens = true;
-                        }
-                    }
-                    b'd' | b't' if is("DO") || is("TEST") => {
+                if is("IF") {
+                    if_pending = true;
+                } else if is("ELSEIF") {
+                    if_pending = false;
+                } else if is("THEN") {
+                    if std::mem::take(&mut if_pending) {
                         blocks += 1;
                         opens = true;
                     }
-                    b'e' if is("ENDIF") || is("ENDFOR") || is("ENDWHILE") || is("ENDTEST") => blocks = blocks.saturating_sub(1),
-                    b'n' if is("NOT") => prefix = true,
-                    _ => {}
+                } else if is("DO") || is("TEST") {
+                    blocks += 1;
+                    opens = true;
+                } else if is("ENDIF") || is("ENDFOR") || is("ENDWHILE") || is("ENDTEST") {
+                    blocks = blocks.saturating_sub(1);
+                } else if is("NOT") {
+                    prefix = true;
                 }
             }
             _ => {}
