@@ -36,7 +36,7 @@ pub const MAX_RETRIES: u32 = 4;
 pub struct Frame {
     /// Values by slot.
     pub locals: Vec<Value>,
-    /// Which optional parameters were passed, by slot.
+    /// Which parameters were passed, by slot (parameters take the first slots).
     pub present: Vec<bool>,
     /// The routine.
     pub routine: u32,
@@ -221,7 +221,8 @@ impl<'w> Task<'w> {
     fn enter(&mut self, r: u32, bound: Vec<(u32, Value)>) -> Result<(Frame, (u32, Pos), f64), Fault> {
         let prog = self.prog.clone();
         let routine = &prog.routines[r as usize];
-        let mut frame = Frame { locals: routine.locals.clone(), present: vec![false; routine.locals.len()], routine: r };
+        // parameters take the first slots, and only they can be present or not
+        let mut frame = Frame { locals: routine.locals.clone(), present: vec![false; routine.params.len()], routine: r };
         for (slot, v) in bound {
             frame.present[slot as usize] = true;
             frame.locals[slot as usize] = v;

@@ -17,6 +17,7 @@ use super::builtins::Func;
 use super::code::{Arg, Expr, Root};
 use super::exec::{Frame, Task};
 use super::value::{Opaque, Value};
+use super::world::ClockKey;
 
 /// Deepest operand stack a compiled expression may need; deeper ones are not compiled.
 const MAX_STACK: usize = 16;
@@ -27,17 +28,19 @@ pub enum Op {
     /// Push a number (or a truth value as 1 or 0).
     Const(f64),
     /// Push a num datum.
-    Num(Root),
+    Num(Slot),
     /// Push element `k` (1-based) of num array data.
-    NumElem(Root, u32),
+    NumElem(Slot, u32),
     /// Push a bool datum.
-    Bool(Root),
+    Bool(Slot),
     /// Push element `k` (1-based) of bool array data.
-    BoolElem(Root, u32),
+    BoolElem(Slot, u32),
     /// Push `AInput` of the system signal with this handle.
     AInput(u64),
     /// Push `TestSignRead` of this channel.
     TestSign(i64),
+    /// Push `ClkRead` of the clock datum (the background task reads its cycle time so).
+    ClkRead(Slot),
     /// Arithmetic on the top two.
     Add,
     /// `a - b`.
@@ -60,7 +63,7 @@ pub enum Op {
     Ge,
     /// `x{i} OP y{j}` of two num elements in one step: the products of the background
     /// task's frame rotation and the comparisons of its band test.
-    Elems(Root, u32, Root, u32, Pair),
+    Elems(Slot, u32, Slot, u32, Pair),
     /// `AInput(signal) * c`: the scaled analog reading.
     AInputTimes(u64, f64),
     /// Logic on the top two truth values.
@@ -71,6 +74,27 @@ pub enum Op {
     Xor,
     /// `NOT a`.
     Not,
+}
+
+/// Where a datum of the code is: its area (0 the routine's locals, 1 the task data, 2 the
+/// shared persistents) and its slot there, so that a read indexes an array of the three
+/// areas instead of matching on the kind of root.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Slot {
+    /// 0 locals, 1 task data, 2 persistents.
+    pub area: u8,
+    /// The slot in the area.
+    pub index: u32,
+}
+
+/// The slot of a data root the code reads (None for ERRNO, which the code does not read).
+fn slot_of(r: Root) -> Option<Slot> {
+    Some(match r {
+        Root::Local(s) => Slot { area: 0, index: s },
+        Root::Task(s) => Slot { area: 1, index: s },
+        Root::Pers(s) => Slot { area: 2, index: s },
+        Root::ErrNo => return None,
+    })
 }
 
 /// The operator of [`Op::Elems`].
@@ -104,9 +128,9 @@ enum Kind {
 }
 
 /// Compiles `e`, when it is an arithmetic or truth expression over literals, data,
-/// elements at literal indices, `Abs`, `AInput` of a system signal and `TestSignRead` of a
-/// literal channel (a bare datum or literal is not worth it: the general path reads it in
-/// one step).
+/// elements at literal indices, `Abs`, `AInput` of a system signal, `TestSignRead` of a
+/// literal channel and `ClkRead` of clock data (a bare datum or literal is not worth it:
+/// the general path reads it in one step).
 pub fn compile(e: &Expr) -> Option<Code> {
     if matches!(e, Expr::Lit(_) | Expr::Data(_)) {
         return None;
@@ -127,7 +151,7 @@ fn kind_of(e: &Expr) -> Option<Kind> {
         Expr::Lit(Value::Num(_)) | Expr::Elem(..) => Some(Kind::Num),
         Expr::Lit(Value::Bool(_)) => Some(Kind::Truth),
         Expr::Bin(BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div, ..) | Expr::Un(UnOp::Neg, _) => Some(Kind::Num),
-        Expr::Builtin(Func::Abs | Func::AInput | Func::TestSignRead, _) => Some(Kind::Num),
+        Expr::Builtin(Func::Abs | Func::AInput | Func::TestSignRead | Func::ClkRead, _) => Some(Kind::Num),
         Expr::Bin(BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge | BinOp::And | BinOp::Or | BinOp::Xor, ..) | Expr::Un(UnOp::Not, _) => Some(Kind::Truth),
         _ => None,
     }
@@ -143,16 +167,20 @@ fn emit(e: &Expr, want: Kind, ops: &mut Vec<Op>) -> Option<usize> {
     match (e, want) {
         (Expr::Lit(Value::Num(n)), Kind::Num) => leaf(Op::Const(*n), ops),
         (Expr::Lit(Value::Bool(b)), Kind::Truth) => leaf(Op::Const(if *b { 1.0 } else { 0.0 }), ops),
-        (Expr::Data(r @ (Root::Local(_) | Root::Task(_) | Root::Pers(_))), Kind::Num) => leaf(Op::Num(*r), ops),
-        (Expr::Data(r @ (Root::Local(_) | Root::Task(_) | Root::Pers(_))), Kind::Truth) => leaf(Op::Bool(*r), ops),
-        (Expr::Elem(r @ (Root::Local(_) | Root::Task(_) | Root::Pers(_)), k), Kind::Num) => leaf(Op::NumElem(*r, *k), ops),
-        (Expr::Elem(r @ (Root::Local(_) | Root::Task(_) | Root::Pers(_)), k), Kind::Truth) => leaf(Op::BoolElem(*r, *k), ops),
+        (Expr::Data(r), Kind::Num) => leaf(Op::Num(slot_of(*r)?), ops),
+        (Expr::Data(r), Kind::Truth) => leaf(Op::Bool(slot_of(*r)?), ops),
+        (Expr::Elem(r, k), Kind::Num) => leaf(Op::NumElem(slot_of(*r)?, *k), ops),
+        (Expr::Elem(r, k), Kind::Truth) => leaf(Op::BoolElem(slot_of(*r)?, *k), ops),
         (Expr::Builtin(Func::AInput, args), Kind::Num) => match single(args)? {
             Expr::Lit(Value::Opaque(Opaque::Signal, h)) => leaf(Op::AInput(*h), ops),
             _ => None,
         },
         (Expr::Builtin(Func::TestSignRead, args), Kind::Num) => match single(args)? {
             Expr::Lit(Value::Num(ch)) if ch.fract() == 0.0 && ch.abs() < 1e9 => leaf(Op::TestSign(*ch as i64), ops),
+            _ => None,
+        },
+        (Expr::Builtin(Func::ClkRead, args), Kind::Num) => match single(args)? {
+            Expr::Data(r) => leaf(Op::ClkRead(slot_of(*r)?), ops),
             _ => None,
         },
         (Expr::Builtin(Func::Abs, args), Kind::Num) => {
@@ -233,15 +261,8 @@ impl<'w> Task<'w> {
     /// evaluator must decide (see the module comment).
     pub(super) fn run_flat(&self, f: &Frame, code: &Code) -> Option<f64> {
         let w = self.world.borrow();
-        let (locals, data, pers): (&[Value], &[Value], &[Value]) = (&f.locals, &self.data, &w.pers);
-        let slot = |r: Root| -> Option<&Value> {
-            match r {
-                Root::Local(s) => locals.get(s as usize),
-                Root::Task(s) => data.get(s as usize),
-                Root::Pers(s) => pers.get(s as usize),
-                Root::ErrNo => None,
-            }
-        };
+        let areas: [&[Value]; 3] = [&f.locals, &self.data, &w.pers];
+        let slot = |r: Slot| -> Option<&Value> { areas[usize::from(r.area)].get(r.index as usize) };
         let mut st = [0.0f64; MAX_STACK];
         let mut sp = 0usize;
         for op in code.ops.iter() {
@@ -270,7 +291,7 @@ impl<'w> Task<'w> {
                     _ => return None,
                 },
                 Op::Elems(r, i, q, j, pair) => {
-                    let elem = |r: Root, k: u32| match slot(r) {
+                    let elem = |r: Slot, k: u32| match slot(r) {
                         Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
                             Some(Value::Num(n)) => Some(*n),
                             _ => None,
@@ -290,6 +311,16 @@ impl<'w> Task<'w> {
                 Op::AInput(h) => w.signal(h),
                 Op::AInputTimes(h, c) => w.signal(h) * c,
                 Op::TestSign(ch) => w.test_signal(ch)?,
+                Op::ClkRead(r) => {
+                    // the general path's type check, then the same clock key as `clock_key`
+                    let Some(Value::Opaque(Opaque::Clock, _)) = slot(r) else { return None };
+                    let key = match r.area {
+                        0 => ClockKey::Local(self.index, r.index, self.at.0),
+                        1 => ClockKey::Task(self.index, r.index),
+                        _ => ClockKey::Pers(r.index),
+                    };
+                    w.clock_read(key)
+                }
                 Op::Neg => {
                     st[sp - 1] = -st[sp - 1];
                     continue;

@@ -160,7 +160,7 @@ impl<'w> Task<'w> {
                 let Some(PExpr { e: Expr::Data(Root::Local(s)), .. }) = a.req(0) else {
                     return Err(self.fatal(pos, "Present needs an optional parameter", "pass the parameter's name"));
                 };
-                Value::Bool(f.present[*s as usize])
+                Value::Bool(f.present.get(*s as usize).copied().unwrap_or(false))
             }
             Func::Dim => {
                 let v = self.arg(f, &a, 0, pos)?;

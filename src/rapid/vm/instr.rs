@@ -43,7 +43,11 @@ impl<'w> Task<'w> {
         }
     }
 
-    /// Runs instruction `i`; true when it ends program execution (Stop, EXIT-like).
+    /// Runs instruction `i`; true when it ends program execution (Stop, EXIT-like). The
+    /// motions, searches, rendezvous and Force Control blocks are boxed futures of their
+    /// own (one allocation per motion), so that this future, and every block future that
+    /// holds it, stays small: the background task's loop allocates one block per cycle,
+    /// and a future past the allocator's small sizes would cost far more there.
     pub async fn instr(&mut self, f: &mut Frame, i: Instr, args: &[Arg], pos: Pos) -> Result<bool, Fault> {
         let a = Args::of(args);
         match i {
@@ -60,9 +64,9 @@ impl<'w> Task<'w> {
                 };
                 let u = self.my_unit(pos)?;
                 let goal = self.world.borrow().physical_goal(u, &target, &tool, &wobj).ok_or_else(|| self.fatal(pos, "a tool or work object that is not a frame", "check tooldata and wobjdata"))?;
-                self.sync_move_id(id, pos).await?;
-                let outcome = self.move_to(u, goal, super::spindle::spindle_of(&to), tcp_speed(&speed), &zone, pos).await?;
-                self.sync_move_done(id, pos).await?;
+                Box::pin(self.sync_move_id(id, pos)).await?;
+                let outcome = Box::pin(self.move_to(u, goal, super::spindle::spindle_of(&to), tcp_speed(&speed), &zone, pos)).await?;
+                Box::pin(self.sync_move_done(id, pos)).await?;
                 self.motion_outcome(outcome, pos)?;
             }
             Instr::MoveAbsJ => {
@@ -75,10 +79,10 @@ impl<'w> Task<'w> {
                 // The simulated arm moves its TCP on a line to the joint target's pose (the
                 // joints follow by inverse kinematics): the end pose is the same as an
                 // axis-interpolated move's, the path between is not.
-                let outcome = self.move_to(u, goal, None, tcp_speed(&speed), &zone, pos).await?;
+                let outcome = Box::pin(self.move_to(u, goal, None, tcp_speed(&speed), &zone, pos)).await?;
                 self.motion_outcome(outcome, pos)?;
             }
-            Instr::SearchL => return self.search(f, &a, pos).await.map(|_| false),
+            Instr::SearchL => return Box::pin(self.search(f, &a, pos)).await.map(|_| false),
             Instr::WaitTime => {
                 let t = self.num(f, self.req(&a, 0, "Time", pos)?)?;
                 if t < 0.0 {
@@ -135,7 +139,7 @@ impl<'w> Task<'w> {
                 }
                 self.done_waiting();
             }
-            Instr::WaitSyncTask | Instr::SyncMoveOn | Instr::SyncMoveOff => self.rendezvous(f, i, &a, pos).await?,
+            Instr::WaitSyncTask | Instr::SyncMoveOn | Instr::SyncMoveOff => Box::pin(self.rendezvous(f, i, &a, pos)).await?,
             Instr::WaitDI => {
                 let s = self.eval(f, self.req(&a, 0, "Signal", pos)?)?;
                 let v = self.num(f, self.req(&a, 1, "Value", pos)?)?;
@@ -169,7 +173,7 @@ impl<'w> Task<'w> {
                 self.done_waiting();
             }
             Instr::FcCalib | Instr::FcAct | Instr::FcDeact | Instr::FcRefForce | Instr::FcRefLine | Instr::FcRefSpiral | Instr::FcCondForce | Instr::FcRefStart | Instr::FcRefStop | Instr::FcCondWaitWhile | Instr::FcRefRot | Instr::FcCondTorque => {
-                return self.force_control(f, i, &a, pos).await.map(|_| false);
+                return Box::pin(self.force_control(f, i, &a, pos)).await.map(|_| false);
             }
             _ => return self.instr_now(f, i, args, pos),
         }

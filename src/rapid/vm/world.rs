@@ -4,7 +4,7 @@
 //! Everything is in the robot's base (world) frame; the controller's task frame stays the
 //! base frame, and work objects and tools are applied here.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::BTreeSet;
 
 use nalgebra::{Isometry3, UnitQuaternion};
 
@@ -84,7 +84,7 @@ pub struct Rendezvous {
     /// Tasks that have arrived and wait.
     pub arrived: BTreeSet<usize>,
     /// Completed generations per task: a task waits until its generation is released.
-    pub released: HashMap<usize, u64>,
+    pub released: rustc_hash::FxHashMap<usize, u64>,
 }
 
 /// Per-arm state of the binding.
@@ -101,7 +101,7 @@ pub struct UnitState {
     /// The command executing, if any.
     pub command: Option<CommandId>,
     /// Commands that ended, with how.
-    pub finished: HashMap<CommandId, MotionOutcome>,
+    pub finished: rustc_hash::FxHashMap<CommandId, MotionOutcome>,
     /// Gripper commands that ended.
     pub tool_done: BTreeSet<CommandId>,
     /// The controller's task frame for this arm (base frame except under force control,
@@ -151,7 +151,7 @@ pub struct World<'c> {
     /// Signals by handle.
     pub signals: Vec<(String, SignalKind)>,
     /// Digital output values by handle.
-    pub outputs: HashMap<u64, f64>,
+    pub outputs: rustc_hash::FxHashMap<u64, f64>,
     /// Clocks: running since (time), accumulated seconds.
     pub clocks: rustc_hash::FxHashMap<ClockKey, (Option<f64>, f64)>,
     /// Booked error numbers and their variable names.
@@ -159,7 +159,7 @@ pub struct World<'c> {
     /// FlexPendant messages.
     pub messages: Vec<TpMessage>,
     /// Rendezvous by key.
-    pub rendezvous: HashMap<String, Rendezvous>,
+    pub rendezvous: rustc_hash::FxHashMap<String, Rendezvous>,
     /// What each task waits for now.
     pub waits: Vec<Option<WaitInfo>>,
     /// The tasks in synchronized movement, per task: the group (task indices).
