@@ -177,6 +177,64 @@ fn source_map_lookup_finds_the_innermost_region() {
     assert!(m.lookup("Other", 15).is_none());
 }
 
+/// Regions as the emitter nests them: a region, split into parts, each part a region of
+/// its own or a gap, recursively; widths and depths from `seed`.
+fn nested_regions(seed: &[u8], module: &str, start: usize, end: usize, depth: usize, out: &mut Vec<super::map::MapEntry>, k: &mut usize) {
+    use super::map::{MapEntry, Origin, Text};
+    let next = |k: &mut usize| {
+        *k += 1;
+        usize::from(seed[*k % seed.len()])
+    };
+    out.push(MapEntry { module: module.into(), start_line: start, end_line: end, origin: Origin { state: Some(Text::from(format!("{start}-{end}-{}", out.len()))), ..Origin::default() } });
+    if depth == 0 || end <= start + 1 {
+        return;
+    }
+    let mut at = start + next(k) % 2;
+    while at <= end {
+        let width = 1 + next(k) % (end - start);
+        let stop = (at + width - 1).min(end);
+        if next(k) % 3 != 0 {
+            nested_regions(seed, module, at, stop, depth - 1, out, k);
+        }
+        at = stop + 1 + next(k) % 2;
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 200, ..Default::default() })]
+
+    /// The index answers every line as the linear look-up does: on nested regions (the
+    /// indexed path, with regions repeated exactly as an emitted block and its state may
+    /// be) and on arbitrary ones (the fallback).
+    #[test]
+    fn source_map_index_agrees_with_lookup(seed in proptest::collection::vec(proptest::prelude::any::<u8>(), 1..64), crossing in proptest::collection::vec((0usize..60, 0usize..60), 0..12), repeat in 0usize..4) {
+        use super::map::SourceMap;
+        let mut entries = Vec::new();
+        let mut k = 0;
+        nested_regions(&seed, "M", 1, 50, 4, &mut entries, &mut k);
+        nested_regions(&seed, "N", 3, 20, 3, &mut entries, &mut k);
+        for i in 0..repeat.min(entries.len()) {
+            let mut e = entries[i * 7 % entries.len()].clone();
+            e.origin.action = Some("again".into());
+            entries.push(e);
+        }
+        let nested = SourceMap { entries: entries.clone() };
+        let mut wild = entries;
+        for (a, b) in crossing {
+            wild.push(super::map::MapEntry { module: "M".into(), start_line: a, end_line: b, origin: Default::default() });
+        }
+        let wild = SourceMap { entries: wild };
+        for m in [&nested, &wild] {
+            let index = m.index();
+            for module in ["M", "N", "O"] {
+                for line in 0..62 {
+                    proptest::prop_assert_eq!(index.lookup(module, line).map(|e| e as *const _), m.lookup(module, line).map(|e| e as *const _), "{} line {}", module, line);
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn offline_weights_invert_the_jacobian_transpose() {
     use super::weights::weights_from_jacobian;

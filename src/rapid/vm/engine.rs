@@ -241,13 +241,14 @@ fn skill_procs(program: &Program, reference: &Emitted) -> HashMap<String, SkillP
     // (two instances may share a label: an inserted Transfer #1 and the plan's Transfer #1).
     let mut seen: HashMap<(String, String), usize> = HashMap::new();
     let mut current_net: Option<String> = None;
+    let map = reference.map.index();
     for (i, l) in lines.iter().enumerate() {
         let t = l.trim();
         if let Some(rest) = t.strip_prefix("PROC ") {
             let name = rest.split('(').next().unwrap_or("").trim().to_string();
             current_net = name.strip_prefix("q_").map(|n| n.to_ascii_lowercase());
             if let Some(base) = name.strip_prefix("r_") {
-                if let Some(e) = reference.map.lookup(module, i + 1) {
+                if let Some(e) = map.lookup(module, i + 1) {
                     if let (Some(arm), Some(skill)) = (&e.origin.arm, &e.origin.skill) {
                         let n = seen.entry((arm.to_string(), skill.to_string())).or_insert(0);
                         *n += 1;
@@ -260,7 +261,7 @@ fn skill_procs(program: &Program, reference: &Emitted) -> HashMap<String, SkillP
         } else if let (Some(net), Some(rest)) = (&current_net, t.strip_prefix("CASE ")) {
             if let Ok(n) = rest.trim_end_matches(':').trim().parse::<i64>() {
                 // the state comment follows the CASE line; the map covers it
-                if let Some(state) = reference.map.lookup(module, i + 2).and_then(|e| e.origin.state.clone()) {
+                if let Some(state) = map.lookup(module, i + 2).and_then(|e| e.origin.state.clone()) {
                     nets.entry(net.clone()).or_default().insert(n, state.to_string());
                 }
             }
@@ -466,6 +467,7 @@ fn with_goal_rows(program: &Program, rows: Vec<TraceRow>, skills: &[SkillReport]
 fn trace_rows(program: &Program, procs: &HashMap<String, SkillProc>, map: &SourceMap, traced: &[sched::Traced]) -> Vec<TraceRow> {
     let mut rows = Vec::with_capacity(traced.len());
     let mut last: HashMap<usize, (usize, usize, usize, usize)> = HashMap::new();
+    let map = map.index();
     for t in traced {
         let Some(routine) = t.routine.as_deref().map(str::to_ascii_lowercase) else { continue };
         let base = routine.strip_prefix("q_").map_or(routine.clone(), |b| format!("r_{b}"));

@@ -13,15 +13,21 @@ use super::code::{Arg, Expr, PExpr, Root};
 use super::eval::{iso_of, joint_values, with_iso, Args};
 use super::exec::{expr_place, next_cycle, Fault, Frame, Task};
 use super::value::{Opaque, Value};
-use super::world::{SignalKind, TestSignal, WaitInfo};
+use super::world::{SignalKind, TestSignal, WaitInfo, Wake};
 use crate::controller::{CommandId, MotionOutcome, RobotCommand, UnitId};
 
 /// Time within which a point counts as reached by time (floating-point slack on cycles).
-const EPS_T: f64 = 1e-9;
+pub(super) const EPS_T: f64 = 1e-9;
 
 impl<'w> Task<'w> {
     fn waiting(&self, what: impl Into<std::borrow::Cow<'static, str>>, pos: Pos, rendezvous: bool, timeout: bool) {
         self.world.borrow_mut().waits[self.index] = Some(WaitInfo { what: what.into(), pos, routine: self.at.0, rendezvous, timeout });
+    }
+
+    /// Until when the scheduler may leave this task alone: set just before the task gives
+    /// the processor back ([`Wake`]).
+    fn wake(&self, w: Wake) {
+        self.world.borrow_mut().wake[self.index] = w;
     }
 
     fn done_waiting(&self) {
@@ -91,8 +97,10 @@ impl<'w> Task<'w> {
                 let end = self.world.borrow().time() + t;
                 self.waiting("WaitTime", pos, false, true);
                 // WaitTime 0 still lets the other tasks run (it yields once).
+                self.wake(Wake::At(end));
                 next_cycle().await;
                 while self.world.borrow().time() + EPS_T < end {
+                    self.wake(Wake::At(end));
                     next_cycle().await;
                 }
                 self.done_waiting();
@@ -168,6 +176,7 @@ impl<'w> Task<'w> {
                 let id = self.command(unit, cmd, pos)?;
                 self.waiting(if i == Instr::GripIn { "g_GripIn" } else { "g_GripOut" }, pos, false, true);
                 while !self.world.borrow().units[u].tool_done.contains(&id) {
+                    self.wake(Wake::ToolDone(u, id));
                     next_cycle().await;
                 }
                 self.done_waiting();
@@ -322,6 +331,10 @@ impl<'w> Task<'w> {
         };
         self.waiting("a move", pos, false, true);
         loop {
+            if fine {
+                // nothing but the end of the motion ends the wait
+                self.wake(Wake::Finished(u, id));
+            }
             next_cycle().await;
             let w = self.world.borrow();
             if let Some(o) = w.units[u].finished.get(&id) {

@@ -20,7 +20,7 @@ use super::error::{Place, VmError, Waiting};
 use super::exec::{Fault, Flow, Task};
 use super::load::{self, Environment, PersTable};
 use super::value::Value;
-use super::world::{SignalKind, UnitState, World};
+use super::world::{SignalKind, UnitState, Wake, World};
 
 /// A task of the system: its name, modules and the arm it drives.
 #[derive(Debug, Clone)]
@@ -222,6 +222,7 @@ pub fn run(setup: &Setup, modules: &[ast::Module], ctl: &mut dyn super::world::P
                 tool_done: BTreeSet::new(),
                 frame: Isometry3::identity(),
                 spindle: Default::default(),
+                wrench: Default::default(),
             })
             .collect(),
         tasks: setup.tasks.iter().map(|t| t.name.clone()).collect(),
@@ -233,6 +234,7 @@ pub fn run(setup: &Setup, modules: &[ast::Module], ctl: &mut dyn super::world::P
         messages: Vec::new(),
         rendezvous: Default::default(),
         waits: vec![None; setup.tasks.len()],
+        wake: vec![Wake::EveryCycle; setup.tasks.len()],
         sync_group: vec![None; setup.tasks.len()],
         cycle: 0,
         pers_set: BTreeSet::new(),
@@ -290,6 +292,13 @@ pub fn run(setup: &Setup, modules: &[ast::Module], ctl: &mut dyn super::world::P
     loop {
         for (i, slot) in futs.iter_mut().enumerate() {
             let Some(fut) = slot.as_mut() else { continue };
+            {
+                let mut w = world.borrow_mut();
+                if !w.due(i, super::instr::EPS_T) {
+                    continue;
+                }
+                w.wake[i] = Wake::EveryCycle;
+            }
             if let Poll::Ready((task, res)) = fut.as_mut().poll(&mut cx) {
                 *slot = None;
                 let time = world.borrow().time();

@@ -62,6 +62,22 @@ pub enum SignalKind {
     Digital,
 }
 
+/// When a waiting task is next worth running: the scheduler leaves a task alone in the
+/// cycles before, since running it then would only find its wait not over. A task sets
+/// it just before it gives the processor back, the scheduler clears it when it runs the
+/// task, so it never outlives the wait that set it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Wake {
+    /// In every cycle (what the task waits for may change at any time).
+    EveryCycle,
+    /// Once the controller time plus the wait's slack reaches this (WaitTime).
+    At(f64),
+    /// Once arm `.0` has finished command `.1` (a move to a fine point).
+    Finished(usize, crate::controller::CommandId),
+    /// Once the gripper of arm `.0` has finished command `.1`.
+    ToolDone(usize, crate::controller::CommandId),
+}
+
 /// What a task waits for, for deadlock reports.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WaitInfo {
@@ -109,6 +125,10 @@ pub struct UnitState {
     pub frame: Isometry3<f64>,
     /// The spindle (additional axis b) of the arm's tool.
     pub spindle: super::spindle::Spindle,
+    /// [`World::base_wrench`] of the latest sample, once read: the background task reads
+    /// six axes of it every cycle. A sample changes only when the controller steps, and
+    /// the rotation only with the frame, so both clear it.
+    pub wrench: std::cell::Cell<Option<[f64; 6]>>,
 }
 
 /// A message written to the FlexPendant.
@@ -162,6 +182,8 @@ pub struct World<'c> {
     pub rendezvous: rustc_hash::FxHashMap<String, Rendezvous>,
     /// What each task waits for now.
     pub waits: Vec<Option<WaitInfo>>,
+    /// When each task is next worth running.
+    pub wake: Vec<Wake>,
     /// The tasks in synchronized movement, per task: the group (task indices).
     pub sync_group: Vec<Option<Vec<usize>>>,
     /// Controller cycles stepped so far.
@@ -173,6 +195,18 @@ pub struct World<'c> {
 }
 
 impl<'c> World<'c> {
+    /// Task `i` is worth running in this cycle ([`Wake`]); `slack` is the time slack of
+    /// the waits by time.
+    pub fn due(&self, i: usize, slack: f64) -> bool {
+        match self.wake[i] {
+            Wake::EveryCycle => true,
+            // the negation of the wait's own test, so a NaN end is due as the wait would end
+            Wake::At(t) => !(self.time() + slack < t),
+            Wake::Finished(u, id) => self.units[u].finished.contains_key(&id),
+            Wake::ToolDone(u, id) => self.units[u].tool_done.contains(&id),
+        }
+    }
+
     /// Controller time, s.
     pub fn time(&self) -> f64 {
         self.ctl.time()
@@ -262,7 +296,7 @@ impl<'c> World<'c> {
     pub fn signal(&self, h: u64) -> f64 {
         match self.signals.get(h as usize).map(|s| &s.1) {
             Some(SignalKind::Force(unit, axis)) => match self.units.iter().position(|u| u.id == *unit) {
-                Some(u) => self.base_axis(u, *axis),
+                Some(u) => self.base_wrench(u)[(*axis).min(5)],
                 None => 0.0,
             },
             _ => self.outputs.get(&h).copied().unwrap_or(0.0),
@@ -276,23 +310,18 @@ impl<'c> World<'c> {
 
     /// The latest wrench of arm `u` in base-frame axes (samples are in the task frame).
     pub fn base_wrench(&self, u: usize) -> [f64; 6] {
-        let Some(s) = self.ctl.sample(self.units[u].id) else { return [0.0; 6] };
+        let unit = &self.units[u];
+        if let Some(w) = unit.wrench.get() {
+            return w;
+        }
+        let Some(s) = self.ctl.sample(unit.id) else { return [0.0; 6] };
         let w = s.wrench();
-        let r = self.units[u].frame.rotation;
+        let r = unit.frame.rotation;
         let f = r * nalgebra::Vector3::new(w[0], w[1], w[2]);
         let t = r * nalgebra::Vector3::new(w[3], w[4], w[5]);
-        [f.x, f.y, f.z, t.x, t.y, t.z]
-    }
-
-    /// Axis `axis` (0-5, Fx..Tz) of [`Self::base_wrench`], rotating only the force or the
-    /// torque that it is part of (the background task reads six inputs every cycle); the
-    /// same arithmetic, so the same bits.
-    pub fn base_axis(&self, u: usize, axis: usize) -> f64 {
-        let Some(s) = self.ctl.sample(self.units[u].id) else { return 0.0 };
-        let w = s.wrench();
-        let r = self.units[u].frame.rotation;
-        let (k, v) = if axis < 3 { (axis, nalgebra::Vector3::new(w[0], w[1], w[2])) } else { (axis - 3, nalgebra::Vector3::new(w[3], w[4], w[5])) };
-        (r * v)[k.min(2)]
+        let w = [f.x, f.y, f.z, t.x, t.y, t.z];
+        unit.wrench.set(Some(w));
+        w
     }
 
     /// Sets arm `u`'s controller task frame.
@@ -300,6 +329,7 @@ impl<'c> World<'c> {
         let id = self.units[u].id;
         self.ctl.set_task_frame(id, frame).map_err(|e| e.to_string())?;
         self.units[u].frame = frame;
+        self.units[u].wrench.set(None);
         Ok(())
     }
 
@@ -312,8 +342,12 @@ impl<'c> World<'c> {
         }
     }
 
-    /// Drains the controller's events into the arms' finished sets.
+    /// After a controller step: drains the controller's events into the arms' finished
+    /// sets and forgets the wrenches read from the samples before it.
     pub fn drain_events(&mut self) {
+        for u in &self.units {
+            u.wrench.set(None);
+        }
         while let Some(e) = self.ctl.poll_event() {
             let unit = e.unit();
             let Some(u) = self.units.iter_mut().find(|u| u.id == unit) else { continue };
