@@ -2,7 +2,8 @@
 //! and conditions (src/rapid/vm/flat.rs) gives the bits and the errors the general
 //! evaluator gives, and statements that cannot wait, run at once (src/rapid/vm/waits.rs),
 //! recover from errors as the futures do: RETRY, TRYNEXT, the retry limit, a handler that
-//! waits.
+//! waits. Straight runs of assignments (src/rapid/vm/runs.rs) leave the data, the errors
+//! and the cycle's statement budget as the statements one at a time do.
 
 use nalgebra::Isometry3;
 use proptest::prelude::*;
@@ -266,4 +267,123 @@ ENDMODULE
     assert!(get("Deep") && get("Middle") && get("Top") && get("main"), "{w:?}");
     assert!(!get("Plain") && !get("CallsPlain") && !get("Again"), "recursion without a wait does not wait: {w:?}");
     assert!(get("Handles"), "a waiting handler makes its routine wait: {w:?}");
+}
+
+/// A target of an assignment in a straight run: locals, task data, elements in and out of
+/// bounds, a persistent's element, a bool (a type error) and a constant (refused).
+fn target() -> impl Strategy<Value = &'static str> {
+    prop_oneof![
+        Just("l"),
+        Just("x"),
+        Just("z"),
+        Just("a{1}"),
+        Just("a{4}"),
+        Just("a{5}"),
+        Just("p{2}"),
+        Just("t"),
+        Just("k"),
+    ]
+}
+
+/// `stmts` as the body of a routine whose handler counts the errors, sums their numbers
+/// and goes on with the next statement; run once as written (consecutive assignments: a
+/// straight run, src/rapid/vm/runs.rs) and once with a statement between every two (one
+/// at a time, the statement between on the same line), each on fresh data.
+fn runs_module(stmts: &[(String, String)], apart: bool) -> String {
+    // on the same line, so that messages name the same lines
+    let sep = if apart { " gap := TRUE;" } else { "" };
+    let body: String = stmts.iter().map(|(t, e)| format!("    {t} := {e};{sep}\n")).collect();
+    format!(
+        "MODULE M
+  VAR num a{{4}} := [1.5, -2, 0, 7.25];
+  PERS num p{{3}} := [0.125, -3, 1E+20];
+  VAR bool bs{{3}} := [TRUE, FALSE, TRUE];
+  VAR num x := 3;
+  VAR num z := 0;
+  VAR bool t := TRUE;
+  CONST num k := 2;
+  VAR bool gap := FALSE;
+  VAR num errs := 0;
+  VAR num errsum := 0;
+  VAR num lout := 0;
+  PROC straight()
+    VAR num l := 0.5;
+{body}    lout := l;
+  ERROR
+    errs := errs + 1;
+    errsum := errsum + ERRNO;
+    TRYNEXT;
+  ENDPROC
+  PROC main()
+    straight;
+  ENDPROC
+ENDMODULE
+"
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// A straight run of assignments leaves the data as the statements one at a time do,
+    /// to the bit, and raises the same errors at the same statements (a run stops before
+    /// a statement it cannot take, the general path raises there, and the next run starts
+    /// after it).
+    #[test]
+    fn a_straight_run_does_what_the_statements_one_at_a_time_do(
+        stmts in proptest::collection::vec((target(), num_expr().prop_map(|e| e.replace("a{0}", "l"))), 2..7)
+    ) {
+        let stmts: Vec<(String, String)> = stmts.into_iter().map(|(t, e)| (t.to_string(), e)).collect();
+        let vars = ["x", "z", "a", "p", "t", "errs", "errsum", "lout"];
+        let run = one(&runs_module(&stmts, false), &vars);
+        let apart = one(&runs_module(&stmts, true), &vars);
+        prop_assert_eq!(run.error.as_ref().map(|e| e.to_string()), apart.error.as_ref().map(|e| e.to_string()));
+        for (i, v) in vars.iter().enumerate() {
+            prop_assert_eq!(format!("{:?}", run.tasks[0].vars[i]), format!("{:?}", apart.tasks[0].vars[i]), "{} after {:?}", v, stmts);
+        }
+    }
+}
+
+#[test]
+fn straight_runs_are_marked_where_two_or_more_assignments_follow_each_other() {
+    let m = parse_module(&runs_module(&[("x".into(), "x + 1".into()), ("a{2}".into(), "x * 2".into()), ("t".into(), "1 + 1".into()), ("z".into(), "x - 1".into())], false)).expect("parses");
+    let p = load(&[&m], &Environment::default(), &mut PersTable::default()).expect("loads");
+    let r = p.routines.iter().find(|r| r.name == "straight").expect("the routine");
+    // four assignments of flat numbers to num places by their form (that `t` is a bool
+    // is found when the run reaches it, which then stops); a run is two or more, so the
+    // last alone is none; `lout := l` has no flat code (a bare datum)
+    let runs: Vec<u32> = r.body.iter().map(|s| s.run).collect();
+    assert_eq!(runs, vec![4, 3, 2, 0, 0], "{runs:?}");
+    let m = parse_module(&runs_module(&[("x".into(), "x + 1".into()), ("k".into(), "x * 2".into()), ("a{2}".into(), "1 + 1".into()), ("x{1,2}".into(), "1 + 1".into()), ("z".into(), "x - 1".into())], false)).expect("parses");
+    let p = load(&[&m], &Environment::default(), &mut PersTable::default()).expect("loads");
+    let r = p.routines.iter().find(|r| r.name == "straight").expect("the routine");
+    // the constant `k` and the two-index place are not taken: no run of two anywhere
+    let runs: Vec<u32> = r.body.iter().map(|s| s.run).collect();
+    assert_eq!(runs, vec![0, 0, 0, 0, 0, 0], "{runs:?}");
+}
+
+#[test]
+fn a_busy_loop_of_straight_runs_is_stopped_at_the_budget() {
+    let m = "MODULE M
+  VAR num a := 0;
+  VAR num b := 0;
+  PROC main()
+    WHILE TRUE DO
+      a := a + 1;
+      b := b + 2;
+    ENDWHILE
+  ENDPROC
+ENDMODULE
+";
+    let o = one(m, &["a", "b"]);
+    match &o.error {
+        Some(skillc::rapid::vm::error::VmError::BusyLoop { count, at, .. }) => {
+            // the budget is counted statement by statement: the WHILE, then two per pass,
+            // so the statement past the budget (an odd count) is a pass's second
+            assert_eq!(*count, skillc::rapid::vm::exec::STATEMENTS_PER_CYCLE + 1);
+            assert_eq!(at.pos.line, 7, "the second assignment of the pass that crosses the budget");
+            assert_eq!((num(&o, 0), num(&o, 1)), (1_000_000.0, 1_999_998.0), "the passes before it ran whole");
+        }
+        other => panic!("{other:?}"),
+    }
 }

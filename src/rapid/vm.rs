@@ -17,6 +17,7 @@ pub mod flat;
 pub mod instr;
 pub mod load;
 pub mod parse;
+pub mod runs;
 pub mod sched;
 pub mod spindle;
 pub mod spiral;

@@ -140,6 +140,11 @@ pub struct Stmt {
     /// It may suspend the task (see `waits`): run as a future; otherwise it runs to its
     /// end at once, without one.
     pub waits: bool,
+    /// The length of the straight run of assignments that starts here, 0 for none
+    /// (`runs`).
+    pub run: u32,
+    /// Where the assignment stores its number, when a run may take it.
+    pub store: Option<super::runs::Store>,
     /// Where it is.
     pub pos: Pos,
 }

@@ -267,7 +267,16 @@ impl<'w> Task<'w> {
     /// Statements that cannot wait run at once ([`Self::stmt_now`]); the others as futures.
     pub fn block<'a>(&'a mut self, f: &'a mut Frame, stmts: &'a [Stmt], handled: bool) -> Fut<'a, Flow> {
         Box::pin(async move {
-            for s in stmts {
+            let mut k = 0;
+            while let Some(s) = stmts.get(k) {
+                k += 1;
+                if s.run > 0 {
+                    let done = self.straight(f, &stmts[k - 1..]);
+                    if done > 0 {
+                        k += done - 1;
+                        continue;
+                    }
+                }
                 loop {
                     self.begin(f, s)?;
                     let r = if s.waits { self.stmt(f, s, handled).await } else { self.stmt_now(f, s, handled) };
@@ -299,7 +308,16 @@ impl<'w> Task<'w> {
     /// [`Self::block`] for a block of statements none of which waits, and in a routine
     /// whose handler does not wait (see `waits`): run at once.
     pub fn block_now(&mut self, f: &mut Frame, stmts: &[Stmt], handled: bool) -> Result<Flow, Fault> {
-        for s in stmts {
+        let mut k = 0;
+        while let Some(s) = stmts.get(k) {
+            k += 1;
+            if s.run > 0 {
+                let done = self.straight(f, &stmts[k - 1..]);
+                if done > 0 {
+                    k += done - 1;
+                    continue;
+                }
+            }
             loop {
                 self.begin(f, s)?;
                 let (e, message, pos) = match self.stmt_now(f, s, handled) {
@@ -323,6 +341,16 @@ impl<'w> Task<'w> {
             }
         }
         Ok(Flow::Normal)
+    }
+
+    /// The straight run that starts `stmts` ([`Stmt::run`], `runs`), when the cycle's
+    /// budget has room for all of it: how many statements it completed.
+    fn straight(&mut self, f: &mut Frame, stmts: &[Stmt]) -> usize {
+        let n = stmts[0].run as usize;
+        if self.statements + n as u64 > STATEMENTS_PER_CYCLE {
+            return 0;
+        }
+        self.run_straight(f, &stmts[..n.min(stmts.len())])
     }
 
     /// Counts statement `s` against the budget of one cycle and records where the task is.

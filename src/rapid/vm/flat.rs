@@ -17,7 +17,7 @@ use super::builtins::Func;
 use super::code::{Arg, Expr, Root};
 use super::exec::{Frame, Task};
 use super::value::{Opaque, Value};
-use super::world::ClockKey;
+use super::world::{ClockKey, World};
 
 /// Deepest operand stack a compiled expression may need; deeper ones are not compiled.
 const MAX_STACK: usize = 16;
@@ -88,7 +88,7 @@ pub struct Slot {
 }
 
 /// The slot of a data root the code reads (None for ERRNO, which the code does not read).
-fn slot_of(r: Root) -> Option<Slot> {
+pub(super) fn slot_of(r: Root) -> Option<Slot> {
     Some(match r {
         Root::Local(s) => Slot { area: 0, index: s },
         Root::Task(s) => Slot { area: 1, index: s },
@@ -261,7 +261,14 @@ impl<'w> Task<'w> {
     /// evaluator must decide (see the module comment).
     pub(super) fn run_flat(&self, f: &Frame, code: &Code) -> Option<f64> {
         let w = self.world.borrow();
-        let areas: [&[Value]; 3] = [&f.locals, &self.data, &w.pers];
+        eval(code, [&f.locals, &self.data, &w.pers], &w, self.index, self.at.0)
+    }
+}
+
+/// [`Task::run_flat`] on the data areas `areas` (locals, task data, persistents) of task
+/// `task` running routine `routine` (for its clocks).
+pub(super) fn eval(code: &Code, areas: [&[Value]; 3], w: &World, task: usize, routine: u32) -> Option<f64> {
+    {
         let slot = |r: Slot| -> Option<&Value> { areas[usize::from(r.area)].get(r.index as usize) };
         let mut st = [0.0f64; MAX_STACK];
         let mut sp = 0usize;
@@ -315,8 +322,8 @@ impl<'w> Task<'w> {
                     // the general path's type check, then the same clock key as `clock_key`
                     let Some(Value::Opaque(Opaque::Clock, _)) = slot(r) else { return None };
                     let key = match r.area {
-                        0 => ClockKey::Local(self.index, r.index, self.at.0),
-                        1 => ClockKey::Task(self.index, r.index),
+                        0 => ClockKey::Local(task, r.index, routine),
+                        1 => ClockKey::Task(task, r.index),
                         _ => ClockKey::Pers(r.index),
                     };
                     w.clock_read(key)

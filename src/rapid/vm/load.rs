@@ -155,6 +155,12 @@ pub fn load(modules: &[&ast::Module], env: &Environment, pers: &mut PersTable) -
         }
     }
     super::waits::mark(&mut routines);
+    for r in routines.iter_mut() {
+        super::runs::mark(&mut r.body, &task_data);
+        if let Some(h) = &mut r.error {
+            super::runs::mark(h, &task_data);
+        }
+    }
     let mut all_routines = routines_idx;
     for ((_, k), v) in local_routines {
         all_routines.entry(k).or_insert(v);
@@ -403,7 +409,7 @@ impl Scope<'_> {
             S::TryNext => StmtKind::TryNext,
             S::Exit => StmtKind::Exit,
         };
-        Ok(Stmt { kind, waits: true, pos: s.pos })
+        Ok(Stmt { kind, waits: true, run: 0, store: None, pos: s.pos })
     }
 }
 
