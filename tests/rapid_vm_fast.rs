@@ -157,6 +157,40 @@ proptest! {
     }
 }
 
+/// An element, in bounds or not (ERR_OUTOFBND), of num data.
+fn element() -> impl Strategy<Value = String> {
+    prop_oneof![(0u32..6).prop_map(|k| format!("a{{{k}}}")), (1u32..5).prop_map(|k| format!("p{{{k}}}"))]
+}
+
+/// What the background task computes: sums of element products after a first term (the
+/// rotation's rows), and chains of element comparisons ORed (the band test), written as
+/// RAPID reads them, left to right without brackets.
+fn sums_and_bands() -> impl Strategy<Value = (String, String)> {
+    let first = prop_oneof![element(), Just("x".to_string()), Just("0.5".to_string())];
+    let product = (element(), element()).prop_map(|(a, b)| format!("{a} * {b}"));
+    let sum = (first, proptest::collection::vec(product, 1..4)).prop_map(|(f, ps)| format!("{f} + {}", ps.join(" + ")));
+    let cmp = (element(), prop_oneof![Just("<"), Just("<="), Just(">"), Just(">=")], element()).prop_map(|(a, op, b)| format!("{a} {op} {b}"));
+    let band = proptest::collection::vec(cmp, 2..6).prop_map(|cs| cs.join(" OR "));
+    (sum, band)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 160, ..ProptestConfig::default() })]
+
+    #[test]
+    fn fused_sums_and_bands_give_the_bits_and_errors_of_the_general_evaluator((e, c) in sums_and_bands()) {
+        let o = one(&module(&e, &c), &["r1", "r2", "e1", "e2", "c1", "c2", "ce1", "ce2"]);
+        prop_assert!(o.error.is_none(), "{e} / {c}: {:?}", o.error);
+        prop_assert_eq!(num(&o, 2), num(&o, 3), "errors of {}", e);
+        prop_assert_eq!(num(&o, 0).to_bits(), num(&o, 1).to_bits(), "value of {}", e);
+        prop_assert_eq!(num(&o, 6), num(&o, 7), "errors of {}", c);
+        if num(&o, 6) == 0.0 {
+            let general = value(&o, 5).bool().expect("a bool");
+            prop_assert_eq!(num(&o, 4) == 1.0, general, "value of {}", c);
+        }
+    }
+}
+
 #[test]
 fn an_error_in_a_block_run_at_once_is_retried_and_limited_like_any_other() {
     // `Bump` never waits, so its IF body runs at once; the division raises there, its

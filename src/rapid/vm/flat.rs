@@ -10,7 +10,10 @@
 //! test signal that no TestSignDefine defined yields `None`, and the caller evaluates the
 //! expression the general way, which raises what is to be raised. Nothing here has side
 //! effects, and the operations run in the tree's order (RAPID evaluates both operands of
-//! every operator), so the numbers are the same to the last bit.
+//! every operator), so the numbers are the same to the last bit. The commonest shapes are
+//! fused into single steps (two elements and their operator; an element product added to,
+//! or an element comparison ORed with, what is below on the stack): the same arithmetic
+//! in the same order, with fewer dispatches.
 
 use super::ast::{BinOp, UnOp};
 use super::builtins::Func;
@@ -66,6 +69,10 @@ pub enum Op {
     Elems(Slot, u32, Slot, u32, Pair),
     /// `AInput(signal) * c`: the scaled analog reading.
     AInputTimes(u64, f64),
+    /// `a + x{i} * y{j}` with `a` on the stack: the sums of the frame rotation's rows.
+    AddElems(Slot, u32, Slot, u32),
+    /// `a OR x{i} CMP y{j}` with `a` on the stack: the band test's chain of comparisons.
+    OrElems(Slot, u32, Slot, u32, Pair),
     /// Logic on the top two truth values.
     And,
     /// `OR`.
@@ -241,6 +248,18 @@ fn emit(e: &Expr, want: Kind, ops: &mut Vec<Op>) -> Option<usize> {
                     return Some(1);
                 }
             }
+            // an element product added, or an element comparison ORed, to what is below
+            if ops.len() == mid + 1 {
+                let fused = match (ops[mid], op) {
+                    (Op::Elems(r, i, q, j, Pair::Mul), Op::Add) => Some(Op::AddElems(r, i, q, j)),
+                    (Op::Elems(r, i, q, j, p), Op::Or) if p != Pair::Mul => Some(Op::OrElems(r, i, q, j, p)),
+                    _ => None,
+                };
+                if let Some(f) = fused {
+                    ops[mid] = f;
+                    return Some(da);
+                }
+            }
             ops.push(op);
             Some(da.max(db + 1))
         }
@@ -270,6 +289,13 @@ impl<'w> Task<'w> {
 pub(super) fn eval(code: &Code, areas: [&[Value]; 3], w: &World, task: usize, routine: u32) -> Option<f64> {
     {
         let slot = |r: Slot| -> Option<&Value> { areas[usize::from(r.area)].get(r.index as usize) };
+        let elem = |r: Slot, k: u32| match slot(r) {
+            Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
+                Some(Value::Num(n)) => Some(*n),
+                _ => None,
+            },
+            _ => None,
+        };
         let mut st = [0.0f64; MAX_STACK];
         let mut sp = 0usize;
         for op in code.ops.iter() {
@@ -298,22 +324,20 @@ pub(super) fn eval(code: &Code, areas: [&[Value]; 3], w: &World, task: usize, ro
                     _ => return None,
                 },
                 Op::Elems(r, i, q, j, pair) => {
-                    let elem = |r: Slot, k: u32| match slot(r) {
-                        Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
-                            Some(Value::Num(n)) => Some(*n),
-                            _ => None,
-                        },
-                        _ => None,
-                    };
                     let (a, b) = (elem(r, i)?, elem(q, j)?);
+                    compare(pair, a, b)
+                }
+                Op::AddElems(r, i, q, j) => {
+                    let (a, b) = (elem(r, i)?, elem(q, j)?);
+                    st[sp - 1] += a * b;
+                    continue;
+                }
+                Op::OrElems(r, i, q, j, pair) => {
+                    let (a, b) = (elem(r, i)?, elem(q, j)?);
+                    let c = compare(pair, a, b);
                     let t = |c: bool| f64::from(u8::from(c));
-                    match pair {
-                        Pair::Mul => a * b,
-                        Pair::Lt => t(a < b),
-                        Pair::Le => t(a <= b),
-                        Pair::Gt => t(a > b),
-                        Pair::Ge => t(a >= b),
-                    }
+                    st[sp - 1] = t(st[sp - 1] != 0.0 || c != 0.0);
+                    continue;
                 }
                 Op::AInput(h) => w.signal(h),
                 Op::AInputTimes(h, c) => w.signal(h) * c,
@@ -365,5 +389,17 @@ pub(super) fn eval(code: &Code, areas: [&[Value]; 3], w: &World, task: usize, ro
             sp += 1;
         }
         (sp == 1).then_some(st[0])
+    }
+}
+
+/// `a OP b` of [`Op::Elems`]: the product, or the comparison as 1 or 0.
+fn compare(pair: Pair, a: f64, b: f64) -> f64 {
+    let t = |c: bool| f64::from(u8::from(c));
+    match pair {
+        Pair::Mul => a * b,
+        Pair::Lt => t(a < b),
+        Pair::Le => t(a <= b),
+        Pair::Gt => t(a > b),
+        Pair::Ge => t(a >= b),
     }
 }
