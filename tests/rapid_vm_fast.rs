@@ -139,21 +139,27 @@ ENDMODULE
     )
 }
 
+/// Runs [`module`] of `e` and `c`: the same error number (0 when none was raised) from the
+/// flat code and the general evaluator, and without one the same bits.
+fn flat_matches_general(e: &str, c: &str) -> Result<(), TestCaseError> {
+    let o = one(&module(e, c), &["r1", "r2", "e1", "e2", "c1", "c2", "ce1", "ce2"]);
+    prop_assert!(o.error.is_none(), "{e} / {c}: {:?}", o.error);
+    prop_assert_eq!(num(&o, 2), num(&o, 3), "errors of {}", e);
+    prop_assert_eq!(num(&o, 0).to_bits(), num(&o, 1).to_bits(), "value of {}", e);
+    prop_assert_eq!(num(&o, 6), num(&o, 7), "errors of {}", c);
+    if num(&o, 6) == 0.0 {
+        let general = value(&o, 5).bool().expect("a bool");
+        prop_assert_eq!(num(&o, 4) == 1.0, general, "value of {}", c);
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 160, ..ProptestConfig::default() })]
 
     #[test]
     fn flat_code_gives_the_bits_and_errors_of_the_general_evaluator(e in num_expr(), c in bool_expr()) {
-        let o = one(&module(&e, &c), &["r1", "r2", "e1", "e2", "c1", "c2", "ce1", "ce2"]);
-        prop_assert!(o.error.is_none(), "{e} / {c}: {:?}", o.error);
-        // the same error number (0 when none was raised) and, without one, the same bits
-        prop_assert_eq!(num(&o, 2), num(&o, 3), "errors of {}", e);
-        prop_assert_eq!(num(&o, 0).to_bits(), num(&o, 1).to_bits(), "value of {}", e);
-        prop_assert_eq!(num(&o, 6), num(&o, 7), "errors of {}", c);
-        if num(&o, 6) == 0.0 {
-            let general = value(&o, 5).bool().expect("a bool");
-            prop_assert_eq!(num(&o, 4) == 1.0, general, "value of {}", c);
-        }
+        flat_matches_general(&e, &c)?;
     }
 }
 
@@ -179,15 +185,7 @@ proptest! {
 
     #[test]
     fn fused_sums_and_bands_give_the_bits_and_errors_of_the_general_evaluator((e, c) in sums_and_bands()) {
-        let o = one(&module(&e, &c), &["r1", "r2", "e1", "e2", "c1", "c2", "ce1", "ce2"]);
-        prop_assert!(o.error.is_none(), "{e} / {c}: {:?}", o.error);
-        prop_assert_eq!(num(&o, 2), num(&o, 3), "errors of {}", e);
-        prop_assert_eq!(num(&o, 0).to_bits(), num(&o, 1).to_bits(), "value of {}", e);
-        prop_assert_eq!(num(&o, 6), num(&o, 7), "errors of {}", c);
-        if num(&o, 6) == 0.0 {
-            let general = value(&o, 5).bool().expect("a bool");
-            prop_assert_eq!(num(&o, 4) == 1.0, general, "value of {}", c);
-        }
+        flat_matches_general(&e, &c)?;
     }
 }
 

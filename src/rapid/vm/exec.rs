@@ -269,14 +269,10 @@ impl<'w> Task<'w> {
         Box::pin(async move {
             let mut k = 0;
             while let Some(s) = stmts.get(k) {
-                k += 1;
-                if s.run > 0 {
-                    let done = self.straight(f, &stmts[k - 1..]);
-                    if done > 0 {
-                        k += done - 1;
-                        continue;
-                    }
+                if self.straight(f, stmts, &mut k) {
+                    continue;
                 }
+                k += 1;
                 loop {
                     self.begin(f, s)?;
                     let r = if s.waits { self.stmt(f, s, handled).await } else { self.stmt_now(f, s, handled) };
@@ -286,13 +282,8 @@ impl<'w> Task<'w> {
                         Err(Fault::Raise { errno, message, pos }) if handled => (errno, message, pos),
                         Err(other) => return Err(other),
                     };
-                    let prog = self.prog.clone();
-                    let Some(handler) = &prog.routines[f.routine as usize].error else {
-                        // no handler: the error goes to the caller
-                        return Err(Fault::Propagate { errno: e, message, pos, routine: f.routine });
-                    };
-                    self.errno = e;
-                    self.message = message.clone();
+                    let (prog, message) = self.to_handler(f, e, message, pos)?;
+                    let handler = prog.routines[f.routine as usize].error.as_deref().unwrap_or_default();
                     let out = self.block(f, handler, false).await;
                     match self.after_handler(f, s, e, message, pos, out) {
                         Resume::Again => continue,
@@ -310,14 +301,10 @@ impl<'w> Task<'w> {
     pub fn block_now(&mut self, f: &mut Frame, stmts: &[Stmt], handled: bool) -> Result<Flow, Fault> {
         let mut k = 0;
         while let Some(s) = stmts.get(k) {
-            k += 1;
-            if s.run > 0 {
-                let done = self.straight(f, &stmts[k - 1..]);
-                if done > 0 {
-                    k += done - 1;
-                    continue;
-                }
+            if self.straight(f, stmts, &mut k) {
+                continue;
             }
+            k += 1;
             loop {
                 self.begin(f, s)?;
                 let (e, message, pos) = match self.stmt_now(f, s, handled) {
@@ -326,12 +313,8 @@ impl<'w> Task<'w> {
                     Err(Fault::Raise { errno, message, pos }) if handled => (errno, message, pos),
                     Err(other) => return Err(other),
                 };
-                let prog = self.prog.clone();
-                let Some(handler) = &prog.routines[f.routine as usize].error else {
-                    return Err(Fault::Propagate { errno: e, message, pos, routine: f.routine });
-                };
-                self.errno = e;
-                self.message = message.clone();
+                let (prog, message) = self.to_handler(f, e, message, pos)?;
+                let handler = prog.routines[f.routine as usize].error.as_deref().unwrap_or_default();
                 let out = self.block_now(f, handler, false);
                 match self.after_handler(f, s, e, message, pos, out) {
                     Resume::Again => continue,
@@ -343,14 +326,30 @@ impl<'w> Task<'w> {
         Ok(Flow::Normal)
     }
 
-    /// The straight run that starts `stmts` ([`Stmt::run`], `runs`), when the cycle's
-    /// budget has room for all of it: how many statements it completed.
-    fn straight(&mut self, f: &mut Frame, stmts: &[Stmt]) -> usize {
-        let n = stmts[0].run as usize;
-        if self.statements + n as u64 > STATEMENTS_PER_CYCLE {
-            return 0;
+    /// The straight run that starts at statement `k` of `stmts` ([`Stmt::run`], `runs`),
+    /// when there is one and the cycle's budget has room for all of it: true when it
+    /// completed statements, and `k` is then the first it did not.
+    fn straight(&mut self, f: &mut Frame, stmts: &[Stmt], k: &mut usize) -> bool {
+        let n = stmts[*k].run as usize;
+        if n == 0 || self.statements + n as u64 > STATEMENTS_PER_CYCLE {
+            return false;
         }
-        self.run_straight(f, &stmts[..n.min(stmts.len())])
+        let done = self.run_straight(f, &stmts[*k..(*k + n).min(stmts.len())]);
+        *k += done;
+        done > 0
+    }
+
+    /// Error `e` of a statement of the routine of `f` goes to the routine's ERROR handler,
+    /// with ERRNO set: the program that holds the handler, and the message back. Without a
+    /// handler the error goes to the caller (`Err`).
+    fn to_handler(&mut self, f: &Frame, e: i64, message: String, pos: Pos) -> Result<(Rc<Program>, String), Fault> {
+        let prog = self.prog.clone();
+        if prog.routines[f.routine as usize].error.is_none() {
+            return Err(Fault::Propagate { errno: e, message, pos, routine: f.routine });
+        }
+        self.errno = e;
+        self.message = message.clone();
+        Ok((prog, message))
     }
 
     /// Counts statement `s` against the budget of one cycle and records where the task is.
