@@ -74,19 +74,22 @@ fn bool_expr() -> impl Strategy<Value = String> {
     })
 }
 
+/// The data the generated expressions read and write.
+const DATA: &str = "  VAR num a{4} := [1.5, -2, 0, 7.25];
+  PERS num p{3} := [0.125, -3, 1E+20];
+  VAR bool bs{3} := [TRUE, FALSE, TRUE];
+  VAR num x := 3;
+  VAR num z := 0;
+  VAR bool t := TRUE;
+";
+
 /// A module that evaluates `e` as an assigned value (flat code) and as a FUNC's argument
 /// (the general evaluator: arguments have no flat code), each in a routine whose handler
 /// records ERRNO, and `c` as an IF condition (flat code) and as an argument.
 fn module(e: &str, c: &str) -> String {
     format!(
         "MODULE M
-  VAR num a{{4}} := [1.5, -2, 0, 7.25];
-  PERS num p{{3}} := [0.125, -3, 1E+20];
-  VAR bool bs{{3}} := [TRUE, FALSE, TRUE];
-  VAR num x := 3;
-  VAR num z := 0;
-  VAR bool t := TRUE;
-  VAR num r1 := -99;
+{DATA}  VAR num r1 := -99;
   VAR num r2 := -99;
   VAR num e1 := 0;
   VAR num e2 := 0;
@@ -327,13 +330,7 @@ fn runs_module(stmts: &[(String, String)], apart: bool) -> String {
     let body: String = stmts.iter().map(|(t, e)| format!("    {t} := {e};{sep}\n")).collect();
     format!(
         "MODULE M
-  VAR num a{{4}} := [1.5, -2, 0, 7.25];
-  PERS num p{{3}} := [0.125, -3, 1E+20];
-  VAR bool bs{{3}} := [TRUE, FALSE, TRUE];
-  VAR num x := 3;
-  VAR num z := 0;
-  VAR bool t := TRUE;
-  CONST num k := 2;
+{DATA}  CONST num k := 2;
   VAR bool gap := FALSE;
   VAR num errs := 0;
   VAR num errsum := 0;

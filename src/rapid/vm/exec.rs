@@ -269,7 +269,7 @@ impl<'w> Task<'w> {
         Box::pin(async move {
             let mut k = 0;
             while let Some(s) = stmts.get(k) {
-                if self.straight(f, stmts, &mut k) {
+                if s.run > 0 && self.straight(f, stmts, &mut k) {
                     continue;
                 }
                 k += 1;
@@ -301,7 +301,7 @@ impl<'w> Task<'w> {
     pub fn block_now(&mut self, f: &mut Frame, stmts: &[Stmt], handled: bool) -> Result<Flow, Fault> {
         let mut k = 0;
         while let Some(s) = stmts.get(k) {
-            if self.straight(f, stmts, &mut k) {
+            if s.run > 0 && self.straight(f, stmts, &mut k) {
                 continue;
             }
             k += 1;
