@@ -1,7 +1,8 @@
 //! The example plan under both engines on the same simulator with the F/T sensor: the
 //! skill interpreter, and the emitted RAPID in the reference interpreter (emission, parse,
-//! load and run, as `skillc run --engine rapid` does after linking). Target: the RAPID
-//! engine within 3x of the interpreter. Figures: BENCHMARKS.md, "RAPID reference
+//! load and run, as `skillc run --engine rapid` does after linking), and
+//! `example_whole_process`: `skillc run` itself under each engine. Target: the RAPID engine
+//! within 3x of the interpreter, whole process. Figures: BENCHMARKS.md, "RAPID reference
 //! interpreter".
 //!
 //! `rapid_parse/example_module` parses the example's emitted motion module (the sensor
@@ -59,6 +60,24 @@ fn engines(c: &mut Criterion) {
     g.finish();
 }
 
+/// The target's own terms: `skillc run` of the example as a user runs it, whole process
+/// (start-up, reading the library and the plan, linking, the run and its table), under
+/// each engine.
+fn whole_process(c: &mut Criterion) {
+    let plan = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/plc_io_module/plan.xml");
+    let run = |extra: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_skillc")).args(["run", plan, "--force-source", "sensor"]).args(extra).output().expect("skillc runs");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).matches("success").count()
+    };
+    assert_eq!(run(&[]), run(&["--engine", "rapid"]), "both engines end as many steps in success");
+    let mut g = c.benchmark_group("example_whole_process");
+    g.sample_size(20);
+    g.bench_function("interp_sensor", |b| b.iter(|| run(&[])));
+    g.bench_function("rapid_sensor", |b| b.iter(|| run(&["--engine", "rapid"])));
+    g.finish();
+}
+
 /// The example's motion module as the rapid engine emits it with the F/T sensor.
 fn example_module() -> String {
     let p = example();
@@ -82,5 +101,5 @@ fn parse(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, parse, engines);
+criterion_group!(benches, parse, engines, whole_process);
 criterion_main!(benches);
