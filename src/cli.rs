@@ -421,7 +421,8 @@ pub fn report(lib: &Library, diags: &[Diag], format: Format) -> (usize, usize) {
         match format {
             Format::Human if rendered < MAX_RENDERED => {
                 rendered += 1;
-                err!("{}", diagnostic::render(&d.error, &src.path, &src.text));
+                let index = indexes.entry(d.source).or_insert_with(|| diagnostic::LineIndex::new(&src.text));
+                err!("{}", diagnostic::render_indexed(&d.error, &src.path, &src.text, index));
             }
             Format::Human => {}
             Format::Json => {
@@ -491,8 +492,9 @@ pub fn report_file(diags: &[&dyn Diagnostic], file: &str, text: &str, format: Fo
     let errors = diags.iter().filter(|d| diagnostic::is_error(**d)).count();
     match format {
         Format::Human => {
+            let index = diagnostic::LineIndex::new(text);
             for d in diags {
-                err!("{}", diagnostic::render(*d, file, text));
+                err!("{}", diagnostic::render_indexed(*d, file, text, &index));
             }
         }
         Format::Json => {

@@ -100,10 +100,48 @@ pub fn flatten_indexed(d: &dyn Diagnostic, file: &str, src: &str, index: &LineIn
 /// Renders a diagnostic against its source with the stable no-colour unicode theme, width 80:
 /// the form snapshots store.
 pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
+    render_indexed(d, file, src, &LineIndex::new(src))
+}
+
+/// Lines of the source kept above the first label and below the last one: more than the
+/// one line of context the handler shows, so the snippet is the one the whole file gives.
+const CONTEXT_LINES: usize = 3;
+
+/// [`render`] with the line index of `src`, for many diagnostics on one text: each is
+/// rendered against the lines around its labels only, so the work per diagnostic does not
+/// grow with the file (a plan that draws a warning per action stays linear).
+pub fn render_indexed(d: &dyn Diagnostic, file: &str, src: &str, index: &LineIndex) -> String {
+    let points = label_points(d);
+    // The lines around the labels; the whole text where related diagnostics bring labels
+    // of their own, which are not mapped.
+    let related = d.related().is_some_and(|mut r| r.next().is_some());
+    let part = match (points.iter().min(), points.iter().max()) {
+        (Some(&lo), Some(&hi)) if !related => {
+            let first = index.line_of(LineIndex::floor(src, lo.min(src.len()))).0.saturating_sub(CONTEXT_LINES);
+            let last = index.line_of(LineIndex::floor(src, hi.min(src.len()))).0 + CONTEXT_LINES;
+            let base = index.starts[first];
+            let end = index.starts.get(last + 1).map_or(src.len(), |&e| e);
+            (first, base, end)
+        }
+        _ => (0, 0, src.len()),
+    };
+    render_part(d, file, src, part)
+}
+
+/// The start and end offsets of `d`'s labels.
+fn label_points(d: &dyn Diagnostic) -> Vec<usize> {
+    d.labels().map(|ls| ls.flat_map(|l| [l.offset(), l.offset() + l.len()]).collect()).unwrap_or_default()
+}
+
+/// Renders `d` against `src[base..end]`, which starts at line `first_line` (0-based) of
+/// `src` and holds every label of `d`.
+fn render_part(d: &dyn Diagnostic, file: &str, src: &str, (first_line, base, end): (usize, usize, usize)) -> String {
     struct WithSource<'a> {
         inner: &'a dyn Diagnostic,
         src: LineCounted,
         window: &'a Windowed,
+        /// Source offset of the window's first byte.
+        base: usize,
     }
     impl std::fmt::Debug for WithSource<'_> {
         fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -129,8 +167,8 @@ pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
         fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
             let labels = self.inner.labels()?;
             Some(Box::new(labels.map(|l| {
-                let start = self.window.map(l.offset());
-                let end = self.window.map(l.offset() + l.len()).max(start);
+                let start = self.window.map(l.offset().saturating_sub(self.base));
+                let end = self.window.map((l.offset() + l.len()).saturating_sub(self.base)).max(start);
                 let label = l.label().map(str::to_string);
                 if l.primary() {
                     miette::LabeledSpan::new_primary_with_span(label, (start, end - start))
@@ -148,10 +186,10 @@ pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
     }
     // miette turns a label's column into a `format!` width, which Rust caps at 65,535, and
     // a snippet line of megabytes helps nobody: long lines are cut around the labels first.
-    let labels: Vec<miette::LabeledSpan> = d.labels().map(|l| l.collect()).unwrap_or_default();
-    let points: Vec<usize> = labels.iter().flat_map(|l| [l.offset(), l.offset() + l.len()]).collect();
-    let window = Windowed::new(src, &points);
-    let w = WithSource { inner: d, src: LineCounted(NamedSource::new(file, window.text.clone())), window: &window };
+    let part = src.get(base..end).unwrap_or(src);
+    let points: Vec<usize> = label_points(d).iter().map(|p| p.saturating_sub(base)).collect();
+    let window = Windowed::new(part, &points);
+    let w = WithSource { inner: d, src: LineCounted(NamedSource::new(file, window.text.clone()), first_line), window: &window, base };
     let mut out = String::new();
     let handler = GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
         .with_width(80)
@@ -169,7 +207,10 @@ pub fn render(d: &dyn Diagnostic, file: &str, src: &str) -> String {
 /// was joined and a label 15 lines below another showed all the lines between them. With the
 /// count of the lines actually read, labels whose context lines do not touch get their own
 /// snippets and the lines between are left out.
-struct LineCounted(NamedSource<String>);
+///
+/// The text may be a part of the file starting at a line start: `.1` is the number of lines
+/// above it, added to the lines the snippets report.
+struct LineCounted(NamedSource<String>, usize);
 
 impl miette::SourceCode for LineCounted {
     fn read_span<'a>(
@@ -185,7 +226,7 @@ impl miette::SourceCode for LineCounted {
             self.0.name().to_string(),
             data,
             *read.span(),
-            read.line(),
+            read.line() + self.1,
             read.column(),
             lines,
         )))
@@ -481,6 +522,29 @@ mod tests {
         }
         assert_eq!(out.matches("╭─[f:").count(), 2, "{out}");
         assert!(out.contains("╭─[f:20:1]"), "{out}");
+    }
+
+    #[test]
+    fn a_diagnostic_renders_from_the_lines_around_its_labels_as_from_the_whole_file() {
+        // Labels at the file's first and last lines, close together and far apart, one on a
+        // line longer than a snippet line: the same text as rendered against the whole file.
+        let (src, _) = numbered(5000);
+        let src = src.replace("line 4000\n", &format!("line 4000 {}\n", "y".repeat(1000)));
+        let starts: Vec<usize> = std::iter::once(0).chain(src.match_indices('\n').map(|(i, _)| i + 1)).collect();
+        let at = |k: usize| starts[k - 1];
+        let total = src.len();
+        let index = LineIndex::new(&src);
+        for (a, b) in [(1, 2), (1, 5000), (2500, 2502), (2500, 2530), (3998, 4000), (4999, 5000), (4000, 4000)] {
+            let d = Two { a: crate::span::Span::new(at(a), at(a) + 4), b: crate::span::Span::new(at(b) + 2, at(b) + 5) };
+            let windowed = render_indexed(&d, "f", &src, &index);
+            let whole = render_part(&d, "f", &src, (0, 0, total));
+            assert_eq!(windowed, whole, "labels at lines {a} and {b}");
+            assert!(windowed.contains(&format!("╭─[f:{a}:1]")), "{windowed}");
+        }
+        // the end of the text, without a final line break
+        let short = src.trim_end();
+        let d = Two { a: crate::span::Span::new(at(5000), at(5000) + 4), b: crate::span::Span::new(short.len(), short.len()) };
+        assert_eq!(render_indexed(&d, "f", short, &LineIndex::new(short)), render_part(&d, "f", short, (0, 0, short.len())));
     }
 
     #[test]
