@@ -133,7 +133,7 @@ impl SourceMap {
                 // the earliest last, so that the last candidate is the one `lookup` picks
                 ids.sort_by(|&a, &b| {
                     let (x, y) = (&self.entries[a], &self.entries[b]);
-                    x.start_line.cmp(&y.start_line).then((y.end_line - y.start_line.min(y.end_line)).cmp(&(x.end_line - x.start_line.min(x.end_line)))).then(b.cmp(&a))
+                    x.start_line.cmp(&y.start_line).then(y.end_line.saturating_sub(y.start_line).cmp(&x.end_line.saturating_sub(x.start_line))).then(b.cmp(&a))
                 });
                 // each region's enclosing region, by a sweep with the open regions on a
                 // stack; regions that cross instead of nesting make the index give up

@@ -287,109 +287,107 @@ impl<'w> Task<'w> {
 /// [`Task::run_flat`] on the data areas `areas` (locals, task data, persistents) of task
 /// `task` running routine `routine` (for its clocks).
 pub(super) fn eval(code: &Code, areas: [&[Value]; 3], w: &World, task: usize, routine: u32) -> Option<f64> {
-    {
-        let slot = |r: Slot| -> Option<&Value> { areas[usize::from(r.area)].get(r.index as usize) };
-        let elem = |r: Slot, k: u32| match slot(r) {
-            Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
-                Some(Value::Num(n)) => Some(*n),
-                _ => None,
-            },
+    let slot = |r: Slot| -> Option<&Value> { areas[usize::from(r.area)].get(r.index as usize) };
+    let elem = |r: Slot, k: u32| match slot(r) {
+        Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
+            Some(Value::Num(n)) => Some(*n),
             _ => None,
-        };
-        let mut st = [0.0f64; MAX_STACK];
-        let mut sp = 0usize;
-        for op in code.ops.iter() {
-            let pushed = match *op {
-                Op::Const(n) => n,
-                Op::NumElem(r, k) => match slot(r) {
-                    Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
-                        Some(Value::Num(n)) => *n,
-                        _ => return None,
-                    },
-                    _ => return None,
-                },
-                Op::Num(r) => match slot(r) {
+        },
+        _ => None,
+    };
+    let mut st = [0.0f64; MAX_STACK];
+    let mut sp = 0usize;
+    for op in code.ops.iter() {
+        let pushed = match *op {
+            Op::Const(n) => n,
+            Op::NumElem(r, k) => match slot(r) {
+                Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
                     Some(Value::Num(n)) => *n,
                     _ => return None,
                 },
-                Op::Bool(r) => match slot(r) {
+                _ => return None,
+            },
+            Op::Num(r) => match slot(r) {
+                Some(Value::Num(n)) => *n,
+                _ => return None,
+            },
+            Op::Bool(r) => match slot(r) {
+                Some(Value::Bool(b)) => f64::from(u8::from(*b)),
+                _ => return None,
+            },
+            Op::BoolElem(r, k) => match slot(r) {
+                Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
                     Some(Value::Bool(b)) => f64::from(u8::from(*b)),
                     _ => return None,
                 },
-                Op::BoolElem(r, k) => match slot(r) {
-                    Some(Value::Arr(a)) => match a.get((k as usize).wrapping_sub(1)) {
-                        Some(Value::Bool(b)) => f64::from(u8::from(*b)),
-                        _ => return None,
-                    },
-                    _ => return None,
-                },
-                Op::Elems(r, i, q, j, pair) => {
-                    let (a, b) = (elem(r, i)?, elem(q, j)?);
-                    compare(pair, a, b)
-                }
-                Op::AddElems(r, i, q, j) => {
-                    let (a, b) = (elem(r, i)?, elem(q, j)?);
-                    st[sp - 1] += a * b;
-                    continue;
-                }
-                Op::OrElems(r, i, q, j, pair) => {
-                    let (a, b) = (elem(r, i)?, elem(q, j)?);
-                    let c = compare(pair, a, b);
-                    let t = |c: bool| f64::from(u8::from(c));
-                    st[sp - 1] = t(st[sp - 1] != 0.0 || c != 0.0);
-                    continue;
-                }
-                Op::AInput(h) => w.signal(h),
-                Op::AInputTimes(h, c) => w.signal(h) * c,
-                Op::TestSign(ch) => w.test_signal(ch)?,
-                Op::ClkRead(r) => {
-                    // the general path's type check, then the same clock key as `clock_key`
-                    let Some(Value::Opaque(Opaque::Clock, _)) = slot(r) else { return None };
-                    let key = match r.area {
-                        0 => ClockKey::Local(task, r.index, routine),
-                        1 => ClockKey::Task(task, r.index),
-                        _ => ClockKey::Pers(r.index),
-                    };
-                    w.clock_read(key)
-                }
-                Op::Neg => {
-                    st[sp - 1] = -st[sp - 1];
-                    continue;
-                }
-                Op::Abs => {
-                    st[sp - 1] = st[sp - 1].abs();
-                    continue;
-                }
-                Op::Not => {
-                    st[sp - 1] = 1.0 - st[sp - 1];
-                    continue;
-                }
-                binary => {
-                    sp -= 1;
-                    let (a, b) = (st[sp - 1], st[sp]);
-                    let t = |c: bool| f64::from(u8::from(c));
-                    st[sp - 1] = match binary {
-                        Op::Add => a + b,
-                        Op::Sub => a - b,
-                        Op::Mul => a * b,
-                        Op::Div if b != 0.0 => a / b,
-                        Op::Div => return None,
-                        Op::Lt => t(a < b),
-                        Op::Le => t(a <= b),
-                        Op::Gt => t(a > b),
-                        Op::Ge => t(a >= b),
-                        Op::And => t(a != 0.0 && b != 0.0),
-                        Op::Or => t(a != 0.0 || b != 0.0),
-                        _ => t((a != 0.0) != (b != 0.0)),
-                    };
-                    continue;
-                }
-            };
-            st[sp] = pushed;
-            sp += 1;
-        }
-        (sp == 1).then_some(st[0])
+                _ => return None,
+            },
+            Op::Elems(r, i, q, j, pair) => {
+                let (a, b) = (elem(r, i)?, elem(q, j)?);
+                compare(pair, a, b)
+            }
+            Op::AddElems(r, i, q, j) => {
+                let (a, b) = (elem(r, i)?, elem(q, j)?);
+                st[sp - 1] += a * b;
+                continue;
+            }
+            Op::OrElems(r, i, q, j, pair) => {
+                let (a, b) = (elem(r, i)?, elem(q, j)?);
+                let c = compare(pair, a, b);
+                let t = |c: bool| f64::from(u8::from(c));
+                st[sp - 1] = t(st[sp - 1] != 0.0 || c != 0.0);
+                continue;
+            }
+            Op::AInput(h) => w.signal(h),
+            Op::AInputTimes(h, c) => w.signal(h) * c,
+            Op::TestSign(ch) => w.test_signal(ch)?,
+            Op::ClkRead(r) => {
+                // the general path's type check, then the same clock key as `clock_key`
+                let Some(Value::Opaque(Opaque::Clock, _)) = slot(r) else { return None };
+                let key = match r.area {
+                    0 => ClockKey::Local(task, r.index, routine),
+                    1 => ClockKey::Task(task, r.index),
+                    _ => ClockKey::Pers(r.index),
+                };
+                w.clock_read(key)
+            }
+            Op::Neg => {
+                st[sp - 1] = -st[sp - 1];
+                continue;
+            }
+            Op::Abs => {
+                st[sp - 1] = st[sp - 1].abs();
+                continue;
+            }
+            Op::Not => {
+                st[sp - 1] = 1.0 - st[sp - 1];
+                continue;
+            }
+            binary => {
+                sp -= 1;
+                let (a, b) = (st[sp - 1], st[sp]);
+                let t = |c: bool| f64::from(u8::from(c));
+                st[sp - 1] = match binary {
+                    Op::Add => a + b,
+                    Op::Sub => a - b,
+                    Op::Mul => a * b,
+                    Op::Div if b != 0.0 => a / b,
+                    Op::Div => return None,
+                    Op::Lt => t(a < b),
+                    Op::Le => t(a <= b),
+                    Op::Gt => t(a > b),
+                    Op::Ge => t(a >= b),
+                    Op::And => t(a != 0.0 && b != 0.0),
+                    Op::Or => t(a != 0.0 || b != 0.0),
+                    _ => t((a != 0.0) != (b != 0.0)),
+                };
+                continue;
+            }
+        };
+        st[sp] = pushed;
+        sp += 1;
     }
+    (sp == 1).then_some(st[0])
 }
 
 /// `a OP b` of [`Op::Elems`]: the product, or the comparison as 1 or 0.
