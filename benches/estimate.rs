@@ -93,7 +93,7 @@ fn analysis() {
     let free_run = simulate_run(&mut truth, &free, scenario.free_cycles, dt, |_, _| Wrench::zeros());
     let friction = identify(&free_run, &scenario.identification, Span::default()).expect("identification");
     let calib = Excitation::random(&arm, &centre, 0.6, SEED + 2);
-    let load = load_wrench(scenario.load_mass);
+    let load = load_wrench(&arm, scenario.load_mass);
     let calib_run = simulate_run(&mut truth, &calib, scenario.calibration_cycles, dt, |_, _| load);
     let held = Excitation::random(&arm, &centre, scenario.heldout_amplitude, SEED + 3);
     let wrenches = contact_episodes(scenario.heldout_cycles, dt, SEED + 4);
@@ -209,7 +209,7 @@ fn bench(c: &mut Criterion) {
     let free = Excitation::random(&arm, &ready_pose(), 0.6, SEED + 1);
     let free_run = simulate_run(&mut truth, &free, n_free, 0.004, |_, _| Wrench::zeros());
     let friction = identify(&free_run, &IdentificationOptions::default(), Span::default()).expect("identification");
-    let load = load_wrench(1.0);
+    let load = load_wrench(&arm, 1.0);
     let calib = Excitation::random(&arm, &ready_pose(), 0.6, SEED + 2);
     let calib_run = simulate_run(&mut truth, &calib, n, 0.004, |_, _| load);
     let runs = [KnownLoadRun { samples: &calib_run, wrench: load }];

@@ -76,6 +76,50 @@ pub struct Arm {
     /// Force-estimation calibration of this arm (thesis 10.4 steps 2 and 4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calibration: Option<ArmCalibration>,
+    /// The URDF the arm's joint model is read from, relative to the cell file (without
+    /// it, a 7-DOF arm with a `base` is the built-in Franka Panda).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<String>,
+    /// The URDF link the arm is mounted on; its pose in the cell is `base`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_link: Option<String>,
+    /// The URDF link at the end of the arm; `tool` is given in its frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_link: Option<String>,
+    /// The chain's joints in the controller's axis order (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_order: Option<Vec<String>>,
+    /// The TCP in the tip link's frame, x y z rx ry rz (mm, deg, Z-Y-X Euler as `base`);
+    /// default: the tip link's origin.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tool: Option<[f64; 6]>,
+    /// The joint model read from `urdf` (by [`Cell::read_urdf_models`]); not part of the
+    /// file.
+    #[serde(skip)]
+    pub model: Option<crate::kinematics::ArmModel>,
+}
+
+impl Arm {
+    /// Which part of its URDF the arm is, when it names one: the base and tip links, the
+    /// joint order and the tool (mm and degrees turned into m and rad).
+    pub fn urdf_arm(&self) -> Option<crate::kinematics::UrdfArm> {
+        self.urdf.as_ref()?;
+        let [x, y, z, rx, ry, rz] = self.tool.unwrap_or([0.0; 6]);
+        // Z-Y-X Euler (yaw rz, pitch ry, roll rx) is the URDF's rpy order.
+        let tool = crate::kinematics::FixedFrame { xyz: [x * 1e-3, y * 1e-3, z * 1e-3], rpy: [rx.to_radians(), ry.to_radians(), rz.to_radians()] };
+        Some(crate::kinematics::UrdfArm {
+            base_link: self.base_link.clone().unwrap_or_default(),
+            tip_link: self.tip_link.clone().unwrap_or_default(),
+            joint_order: self.joint_order.clone(),
+            tool,
+            tool_inertial: None,
+        })
+    }
+
+    /// The arm's joint model: the one read from its URDF, else the built-in Panda.
+    pub fn joint_model(&self) -> crate::kinematics::ArmModel {
+        self.model.clone().unwrap_or_else(crate::kinematics::ArmModel::panda)
+    }
 }
 
 /// The force-estimation calibration of one arm, as `skillc calibrate --cell` writes it:
@@ -282,6 +326,12 @@ impl Cell {
             base: Some([-200.0, y, 0.0, 0.0, 0.0, 0.0]),
             arm_angle: Some(arm_angle),
             calibration: default_calibration(mec),
+            urdf: None,
+            base_link: None,
+            tip_link: None,
+            joint_order: None,
+            tool: None,
+            model: None,
         };
         Cell {
             name: "ABB dual-arm concept robot (thesis 9.1, 12.1.1)".into(),
@@ -360,8 +410,57 @@ impl Cell {
                     errors.push(bad(field, problem, &help));
                 }
             }
+            if arm.urdf.is_some() {
+                if arm.dof as usize != crate::kinematics::DOF {
+                    errors.push(bad("urdf", format!("a URDF on an arm with {} degrees of freedom", arm.dof), "the joint model read from a URDF has 7 joints: give the arm `\"dof\": 7`"));
+                }
+                for (field, v) in [("baseLink", &arm.base_link), ("tipLink", &arm.tip_link)] {
+                    if v.as_deref().is_none_or(str::is_empty) {
+                        errors.push(bad(field, "missing".into(), "an arm with `urdf` names the URDF links its chain runs between: `baseLink` and `tipLink`"));
+                    }
+                }
+                if arm.base.is_none() {
+                    errors.push(bad("base", "missing".into(), "an arm with `urdf` is mounted with its base link at `base` (x y z rx ry rz, mm and deg)"));
+                }
+            } else {
+                for (field, set) in [("baseLink", arm.base_link.is_some()), ("tipLink", arm.tip_link.is_some()), ("jointOrder", arm.joint_order.is_some()), ("tool", arm.tool.is_some())] {
+                    if set {
+                        errors.push(bad(field, "without `urdf`".into(), "these fields say which part of the arm's URDF is the arm; name the file with `urdf`"));
+                    }
+                }
+            }
+            if arm.tool.is_some_and(|t| t.iter().any(|v| !v.is_finite())) {
+                errors.push(bad("tool", "not finite".into(), "six finite numbers x y z rx ry rz"));
+            }
         }
         errors
+    }
+
+    /// Reads the joint model of every arm that names a `urdf` (relative to `dir`, the cell
+    /// file's folder) into [`Arm::model`]. Every arm is tried; the problems come back per
+    /// file, with the file's text for rendering.
+    pub fn read_urdf_models(&mut self, dir: &std::path::Path) -> Result<(), Vec<UrdfProblem>> {
+        let mut problems = Vec::new();
+        for arm in &mut self.arms {
+            let (Some(file), Some(spec)) = (arm.urdf.clone(), arm.urdf_arm()) else { continue };
+            let path = dir.join(&file);
+            let text = match std::fs::read_to_string(&path) {
+                Ok(t) => t,
+                Err(e) => {
+                    problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path, text: String::new(), errors: Vec::new(), unreadable: Some(e.to_string()) });
+                    continue;
+                }
+            };
+            match crate::kinematics::arm_from_urdf(&text, &spec) {
+                Ok(model) => arm.model = Some(model),
+                Err(errors) => problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path, text, errors, unreadable: None }),
+            }
+        }
+        if problems.is_empty() {
+            Ok(())
+        } else {
+            Err(problems)
+        }
     }
 
     /// The arm called `mec_unit`.
@@ -379,6 +478,21 @@ impl Cell {
     pub fn has_tool(&self, arm: &Arm, tool: &str) -> bool {
         arm.tools.iter().any(|t| t == tool)
     }
+}
+
+/// An arm's URDF that did not give a joint model.
+#[derive(Debug)]
+pub struct UrdfProblem {
+    /// The arm's mechanical unit.
+    pub arm: String,
+    /// The file, as resolved.
+    pub path: std::path::PathBuf,
+    /// Its text (empty when it could not be read), which the diagnostics' spans point into.
+    pub text: String,
+    /// What is wrong with the file's arm.
+    pub errors: Vec<crate::kinematics::KinematicsError>,
+    /// Why the file could not be read, when it could not.
+    pub unreadable: Option<String>,
 }
 
 /// Byte offset of a 1-based line and column.

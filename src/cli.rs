@@ -536,10 +536,23 @@ pub fn templates(args: &LibraryArgs) -> Result<Vec<SkillTemplate>, ExitCode> {
 pub fn load_cell(path: Option<&Path>, format: Format) -> Result<Cell, ExitCode> {
     let Some(path) = path else { return Ok(Cell::default_dual_arm()) };
     let text = read_text(path)?;
-    Cell::from_json(&text).map_err(|errs| {
+    let mut cell = Cell::from_json(&text).map_err(|errs| {
         report_errors(&errs, &path.display().to_string(), &text, format);
         ExitCode::from(1)
-    })
+    })?;
+    cell.read_urdf_models(path.parent().unwrap_or(Path::new("."))).map_err(|problems| {
+        for p in problems {
+            let file = p.path.display().to_string();
+            match p.unreadable {
+                Some(why) => errln!("error: arm {}: cannot read the URDF `{file}`: {why}", p.arm),
+                None => {
+                    report_errors(&p.errors, &file, &p.text, format);
+                }
+            }
+        }
+        ExitCode::from(1)
+    })?;
+    Ok(cell)
 }
 
 /// The cell for a plan: `--cell FILE`, else `cell.json` beside the plan when there is one

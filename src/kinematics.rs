@@ -11,8 +11,12 @@
 pub mod error;
 #[cfg(test)]
 mod tests;
+pub mod urdf;
+#[cfg(test)]
+mod urdf_tests;
 
 pub use error::KinematicsError;
+pub use urdf::{arm_from_urdf, UrdfArm};
 
 use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, SMatrix, SVector, Translation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -77,6 +81,16 @@ pub struct FixedFrame {
 }
 
 impl FixedFrame {
+    /// No translation, no rotation.
+    pub fn identity() -> FixedFrame {
+        FixedFrame { xyz: [0.0; 3], rpy: [0.0; 3] }
+    }
+
+    /// True for the identity (exactly zero everywhere).
+    pub fn is_identity(&self) -> bool {
+        self.xyz.iter().chain(&self.rpy).all(|v| *v == 0.0)
+    }
+
     /// As a rigid transform.
     pub fn pose(&self) -> Pose {
         let r = Rotation3::from_euler_angles(self.rpy[0], self.rpy[1], self.rpy[2]);
@@ -125,6 +139,16 @@ pub struct ArmModel {
     /// Published friction of the real arm, when known.
     #[serde(default)]
     pub published_friction: Option<[SigmoidFriction; DOF]>,
+    /// The pose of DH frame 0 in the arm's base frame: identity for a DH table that starts
+    /// at the base (the Panda), the first joint's frame for an arm read from a URDF, whose
+    /// shoulder may sit anywhere and tilted (the YuMi's do). Every chain evaluation is in
+    /// DH frame 0; [`ArmModel::gravity`] is gravity there.
+    #[serde(default = "FixedFrame::identity", skip_serializing_if = "FixedFrame::is_identity")]
+    pub mount: FixedFrame,
+    /// The controller's axis number of each joint along the chain (1-based), when they
+    /// differ from the chain's order (the YuMi's: 1, 2, 7, 3, 4, 5, 6).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis_numbers: Option<[u8; DOF]>,
 }
 
 impl ArmModel {
@@ -178,7 +202,19 @@ impl ArmModel {
                 f(0.30301, 17.133, -0.021047),
                 f(0.56489, 10.336, 0.0035526),
             ]),
+            mount: FixedFrame::identity(),
+            axis_numbers: None,
         }
+    }
+
+    /// Gravity (m/s^2) in DH frame 0, for an arm whose base frame has z up: the base's
+    /// `(0, 0, -g)` turned into the mount frame ([`ArmModel::mount`]).
+    pub fn gravity(&self) -> Vector3<f64> {
+        let down = Vector3::new(0.0, 0.0, -crate::estimate::GRAVITY);
+        if self.mount.is_identity() {
+            return down;
+        }
+        self.mount.pose().rotation.inverse() * down
     }
 
     /// Parses an arm model from JSON and validates it; `location` spans point into `text`.
@@ -214,6 +250,9 @@ impl ArmModel {
         }
         for (n, v) in self.tool.xyz.iter().chain(self.tool.rpy.iter()).enumerate() {
             finite(format!("tool component {}", n + 1), *v);
+        }
+        for (n, v) in self.mount.xyz.iter().chain(self.mount.rpy.iter()).enumerate() {
+            finite(format!("mount component {}", n + 1), *v);
         }
         for (i, l) in self.links.iter().chain(std::iter::once(&self.tool_inertial)).enumerate() {
             for v in std::iter::once(&l.mass).chain(l.com.iter()).chain(l.inertia.iter()) {

@@ -139,8 +139,8 @@ impl SimConfig {
             .collect()
     }
 
-    /// Joint models of a cell's arms: every 7-DOF arm with a `base` pose gets the built-in
-    /// Franka Panda model mounted there. The simulated real arm's identity is its arm
+    /// Joint models of a cell's arms: every 7-DOF arm with a `base` pose gets its model
+    /// (read from its URDF, else the built-in Franka Panda) mounted there. The simulated real arm's identity is its arm
     /// number, so a calibration of the cell holds for every run.
     pub fn joints_of(cell: &crate::cell::Cell) -> Vec<JointModelConfig> {
         cell.arms
@@ -149,7 +149,7 @@ impl SimConfig {
             .filter_map(|a| {
                 Some(JointModelConfig {
                     unit: a.mec_unit.clone(),
-                    model: crate::kinematics::ArmModel::panda(),
+                    model: a.joint_model(),
                     base: a.base?,
                     arm_seed: u64::from(a.number),
                     payload: 0.0,

@@ -20,7 +20,7 @@ fn write_logs(dir: &Path) {
     let free = Excitation::random(&arm, &ready_pose(), 0.6, 4);
     let samples = simulate_run(&mut truth, &free, 1500, 0.004, |_, _| Wrench::zeros());
     write_log_file(&dir.join("free.csv"), &JointLog { samples, ..JointLog::default() }).unwrap();
-    let load = load_wrench(1.0);
+    let load = load_wrench(&arm, 1.0);
     let calib = Excitation::random(&arm, &ready_pose(), 0.6, 5);
     let samples = simulate_run(&mut truth, &calib, 800, 0.004, |_, _| load);
     write_log_file(&dir.join("load.csv"), &JointLog { samples, ..JointLog::default() }).unwrap();

@@ -94,7 +94,7 @@ fn calibrate_cmd(args: &Args) -> Result<ExitCode, ExitCode> {
         speed: if args.constant_r_e { None } else { CalibrationOptions::default().speed },
         ..CalibrationOptions::default()
     };
-    let wrench = load_wrench(args.mass);
+    let wrench = load_wrench(&arm, args.mass);
     let fit = calibrate(&arm, &friction, &[KnownLoadRun { samples: &load.samples, wrench }], &opts)
         .map_err(|e| render_all(&e, &args.load, &load_text))?;
     errln!(

@@ -31,13 +31,16 @@ use nalgebra::{Cholesky, SMatrix, Vector6};
 use serde::{Deserialize, Serialize};
 
 use super::estimator::{manipulability, SpeedProfile, SpeedWeights, DEFAULT_MIN_MANIPULABILITY};
-use super::{EstimateError, FrictionModel, JointSample, Weights, GRAVITY};
+use super::{EstimateError, FrictionModel, JointSample, Weights};
 use crate::kinematics::{ArmModel, Jacobian, JointVector, Wrench, DOF};
 use crate::span::Span;
 
-/// The wrench of a calibration mass at the TCP in base coordinates (eq. 10.15).
-pub fn load_wrench(mass_kg: f64) -> Wrench {
-    Wrench::new(0.0, 0.0, -mass_kg * GRAVITY, 0.0, 0.0, 0.0)
+/// The wrench of a calibration mass at the TCP of `arm` (eq. 10.15: `[0, 0, -m g, 0, 0,
+/// 0]` for an arm whose DH frame 0 is upright), in DH frame 0 coordinates, where the
+/// estimator's wrenches are.
+pub fn load_wrench(arm: &ArmModel, mass_kg: f64) -> Wrench {
+    let f = arm.gravity() * mass_kg;
+    Wrench::new(f.x, f.y, f.z, 0.0, 0.0, 0.0)
 }
 
 /// A contact-free run with a known constant wrench at the TCP.

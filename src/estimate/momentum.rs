@@ -25,7 +25,6 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::truth::dynamic_links;
-use super::GRAVITY;
 use crate::kinematics::{ArmModel, Chain, JointVector, Pose, DOF};
 
 /// One link's mass properties in its own frame, as the pass uses them.
@@ -60,7 +59,7 @@ impl MomentumModel {
         let links = dynamic_links(arm, chain);
         MomentumModel {
             bodies: links.map(|l| Body { mass: l.mass, com: Vector3::from(l.com), inertia: l.inertia_matrix() }),
-            gravity: Vector3::new(0.0, 0.0, -GRAVITY),
+            gravity: arm.gravity(),
         }
     }
 

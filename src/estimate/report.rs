@@ -239,7 +239,7 @@ pub fn calibrate_simulated(truth: &mut TruthModel, scenario: &Scenario) -> Resul
 
     // Step 3-4: calibration load, weight calibration.
     let calib = Excitation::random(&arm, &centre, 0.6, seed.wrapping_add(2));
-    let load = load_wrench(scenario.load_mass);
+    let load = load_wrench(&arm, scenario.load_mass);
     let calib_run = simulate_run(truth, &calib, scenario.calibration_cycles, dt, |_, _| load);
     let mut opts = CalibrationOptions {
         max_iterations: scenario.max_iterations,

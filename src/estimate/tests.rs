@@ -372,7 +372,7 @@ fn a_free_diagonal_r_f_learns_that_lateral_forces_are_zero() {
     let mut truth = TruthModel::panda(21);
     let arm = truth.model.clone();
     let traj = Excitation::random(&arm, &ready_pose(), 0.6, 22);
-    let load = load_wrench(1.0);
+    let load = load_wrench(&arm, 1.0);
     let run = truth::simulate_run(&mut truth, &traj, 600, 0.004, |_, _| load);
     let free = truth::simulate_run(&mut truth, &Excitation::random(&arm, &ready_pose(), 0.6, 23), 1500, 0.004, |_, _| Wrench::zeros());
     let friction = identify(&free, &IdentificationOptions::default(), Span::default()).unwrap();
@@ -514,7 +514,7 @@ fn free_motion_r_e_is_the_residual_variance_per_joint() {
 fn calibration_can_hold_r_e_and_fit_every_r_f_group() {
     let mut truth = TruthModel::panda(31);
     let arm = truth.model.clone();
-    let load = load_wrench(1.0);
+    let load = load_wrench(&arm, 1.0);
     let run = truth::simulate_run(&mut truth, &Excitation::random(&arm, &ready_pose(), 0.6, 32), 400, 0.004, |_, _| load);
     let free = truth::simulate_run(&mut truth, &Excitation::random(&arm, &ready_pose(), 0.6, 33), 1500, 0.004, |_, _| Wrench::zeros());
     let friction = identify(&free, &IdentificationOptions::default(), Span::default()).unwrap();
@@ -724,7 +724,7 @@ fn calibration_on_stribeck_friction_finds_a_positive_speed_term_that_beats_const
     let arm = truth.model.clone();
     let free = truth::simulate_run(&mut truth, &Excitation::random(&arm, &ready_pose(), 0.6, 52), 2500, 0.004, |_, _| Wrench::zeros());
     let friction = identify(&free, &IdentificationOptions::default(), Span::default()).unwrap();
-    let load = load_wrench(1.0);
+    let load = load_wrench(&arm, 1.0);
     let run = truth::simulate_run(&mut truth, &Excitation::random(&arm, &ready_pose(), 0.6, 53), 3000, 0.004, |_, _| load);
     let mut opts = CalibrationOptions { max_iterations: 100, ..CalibrationOptions::default() };
     opts.initial.r_e = free_motion_r_e(&friction, &free).unwrap();

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::rnea::{rnea_inward, Body, BodyLanes, DhConstants, LinkGeometry, LinkMotion};
 pub use super::rnea::{gravity_by_jacobians, inverse_dynamics};
-use super::{JointSample, GRAVITY};
+use super::JointSample;
 use crate::kinematics::{jacobian_at, ArmModel, Chain, Jacobian, JointVector, LinkInertial, Pose, Wrench, DOF};
 
 /// Stribeck friction of one joint with load dependence:
@@ -75,6 +75,8 @@ pub struct TruthModel {
     chain: Chain,
     /// The chain's constant DH parts, for the RNEA's link transforms.
     dh: [DhConstants; DOF],
+    /// Gravity in DH frame 0 ([`ArmModel::gravity`]).
+    gravity: Vector3<f64>,
     model_bodies: [Body; DOF],
     /// The controller's model alone and (real arm, model) side by side, for the RNEA.
     model_lanes: [BodyLanes<1>; DOF],
@@ -144,6 +146,7 @@ impl TruthModel {
         let real_bodies = dynamic_links(&real, &chain).map(Body::from);
         TruthModel {
             dh: DhConstants::of(&model),
+            gravity: model.gravity(),
             model,
             real,
             friction,
@@ -233,7 +236,7 @@ impl TruthModel {
     /// (dynamics and gravity, as the controller computes them) and/or as one sum. The
     /// passes share the link transforms and the outward motion.
     fn noiseless(&mut self, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian, split: bool, combined: bool) {
-        let g = Vector3::new(0.0, 0.0, -GRAVITY);
+        let g = self.gravity;
         let geometry = LinkGeometry::from_dh(&self.dh, frames);
         let moving = LinkMotion::new(&geometry, &state.dq, &state.ddq, &g);
         // The real arm's pass and, for the estimator, the model's with the same motion

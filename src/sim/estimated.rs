@@ -110,6 +110,8 @@ impl EstimatedForce {
                 s
             }
         };
+        // The estimate is in DH frame 0 of the arm, turned by its mount from the base frame.
+        source.base = crate::sim::joints::mounted(base, arm).rotation;
         source.tare = Tare::new(options.tare_cycles);
         source.taring = method.is_filter();
         Ok(source)

@@ -317,6 +317,17 @@ pub struct JointArm {
     payload_wrench: ArmWrench,
 }
 
+/// The pose (cell frame, mm) of DH frame 0 of `model` mounted with its base frame at
+/// `base`: the cell's base pose, then the model's mount ([`ArmModel::mount`]).
+pub fn mounted(base: &Pose, model: &ArmModel) -> Isometry3<f64> {
+    let at = pose_to_iso(base);
+    if model.mount.is_identity() {
+        return at;
+    }
+    let m = model.mount.pose();
+    at * Isometry3::from_parts(Translation3::from(m.translation.vector * 1e3), UnitQuaternion::from_rotation_matrix(&m.rotation))
+}
+
 impl JointArm {
     /// The joint model of `config` with its arm at TCP pose `tcp` (cell frame, mm), the
     /// torque noise drawn from `noise_seed`. The first solve starts from the arm's "ready"
@@ -324,7 +335,7 @@ impl JointArm {
     /// starts at rest.
     pub fn new(config: JointModelConfig, tcp: &Isometry3<f64>, noise_seed: u64) -> Result<JointArm, IkFailure> {
         let chain = config.model.chain();
-        let base = pose_to_iso(&config.base);
+        let base = mounted(&config.base, &config.model);
         let truth = TruthModel::new(config.model.clone(), config.arm_seed).with_noise_seed(noise_seed);
         let mut arm = JointArm {
             base,
