@@ -540,6 +540,13 @@ pub fn load_cell(path: Option<&Path>, format: Format) -> Result<Cell, ExitCode> 
         report_errors(&errs, &path.display().to_string(), &text, format);
         ExitCode::from(1)
     })?;
+    read_arm_models(&mut cell, path, format)?;
+    Ok(cell)
+}
+
+/// Reads the joint models of the arms of the cell file at `path` that name a URDF
+/// ([`Cell::read_urdf_models`]), reporting every problem against its file.
+pub fn read_arm_models(cell: &mut Cell, path: &Path, format: Format) -> Result<(), ExitCode> {
     cell.read_urdf_models(path.parent().unwrap_or(Path::new("."))).map_err(|problems| {
         for p in problems {
             let file = p.path.display().to_string();
@@ -547,12 +554,12 @@ pub fn load_cell(path: Option<&Path>, format: Format) -> Result<Cell, ExitCode> 
                 Some(why) => errln!("error: arm {}: cannot read the URDF `{file}`: {why}", p.arm),
                 None => {
                     report_errors(&p.errors, &file, &p.text, format);
+                    errln!("note: arm {}'s joint model is read from `{file}` (`urdf` in the cell)", p.arm);
                 }
             }
         }
         ExitCode::from(1)
-    })?;
-    Ok(cell)
+    })
 }
 
 /// The cell for a plan: `--cell FILE`, else `cell.json` beside the plan when there is one

@@ -74,11 +74,15 @@ fn calibrate_cmd(args: &Args) -> Result<ExitCode, ExitCode> {
         errln!("error: --mass must be a positive number of kg, got {}", args.mass);
         return Err(ExitCode::from(super::EXIT_USAGE));
     }
-    let arm = load_arm(args.arm.as_deref())?;
     // Read the cell first: a bad cell or unit should fail before the calibration runs.
     let cell = match &args.cell {
         Some(path) => Some(read_cell(path, args.unit.as_deref())?),
         None => None,
+    };
+    // The arm model: `--arm`, else the cell arm's own (its URDF), else the Panda.
+    let arm = match (&args.arm, &cell) {
+        (None, Some((c, unit))) => c.arm(unit).map_or_else(skillc::kinematics::ArmModel::panda, skillc::cell::Arm::joint_model),
+        _ => load_arm(args.arm.as_deref())?,
     };
     let (free_text, free) = read_log_file(&args.free)?;
     let (load_text, load) = read_log_file(&args.load)?;
@@ -137,12 +141,14 @@ fn read_cell(path: &Path, unit: Option<&str>) -> Result<(Cell, String), ExitCode
             errln!("error: cannot read `{}`: {e}", path.display());
             ExitCode::from(super::EXIT_USAGE)
         })?;
-        Cell::from_json(&text).map_err(|errs| {
+        let mut cell = Cell::from_json(&text).map_err(|errs| {
             for e in &errs {
                 err!("{}", diagnostic::render(e, &path.display().to_string(), &text));
             }
             ExitCode::from(1)
-        })?
+        })?;
+        super::read_arm_models(&mut cell, path, super::Format::default())?;
+        cell
     } else {
         Cell::default_dual_arm()
     };

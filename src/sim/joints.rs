@@ -114,6 +114,39 @@ pub fn solve(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVect
     solve_from(chain, model, target, seed, &mut kin, true, max_iterations)
 }
 
+/// Seeds tried for the start pose after the Panda's "ready" configuration, when that one
+/// does not converge (another arm's joints have other zero positions and limits).
+const START_SEEDS: usize = 64;
+
+/// The first solve of a run: from the Panda's "ready" configuration (the Panda always
+/// starts there), else from the joint-limit midpoints and [`START_SEEDS`] configurations
+/// spread over the limits (a fixed sequence, so every run of an arm starts alike), keeping
+/// the solution farthest from its joint limits.
+fn start_configuration(chain: &Chain, model: &ArmModel, target: &ArmPose) -> Result<JointVector, IkFailure> {
+    let first = solve(chain, model, target, &crate::estimate::report::ready_pose(), IK_ITERATIONS_INITIAL);
+    let Err(failure) = first else { return first };
+    let margin = |q: &JointVector| (0..DOF).map(|i| (q[i] - model.limits[i][0]).min(model.limits[i][1] - q[i])).fold(f64::INFINITY, f64::min);
+    let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(0x5eed);
+    let mut best: Option<(f64, JointVector)> = None;
+    for k in 0..=START_SEEDS {
+        let seed = if k == 0 {
+            model.mid_configuration()
+        } else {
+            JointVector::from_fn(|i, _| {
+                let [lo, hi] = model.limits[i];
+                lo + (hi - lo) * (0.1 + 0.8 * rand::RngExt::random::<f64>(&mut rng))
+            })
+        };
+        if let Ok(q) = solve(chain, model, target, &seed, IK_ITERATIONS_INITIAL) {
+            let m = margin(&q);
+            if best.is_none_or(|(b, _)| m > b) {
+                best = Some((m, q));
+            }
+        }
+    }
+    best.map(|(_, q)| q).ok_or(failure)
+}
+
 /// Largest change of every DH angle (rad) since the last evaluation for which
 /// [`Kinematics::update`] carries the sines and cosines over by the angle-sum formula
 /// instead of evaluating them afresh.
@@ -362,8 +395,7 @@ impl JointArm {
         };
         arm.payload_wrench = arm.payload_wrench();
         let target = arm.to_arm(tcp);
-        let seed = crate::estimate::report::ready_pose();
-        let mut q = solve(&arm.chain, &arm.config.model, &target, &seed, IK_ITERATIONS_INITIAL)?;
+        let mut q = start_configuration(&arm.chain, &arm.config.model, &target)?;
         // Settle the elbow: null-space steps with re-solves, bounded.
         for _ in 0..400 {
             let j = arm.chain.jacobian(&q);

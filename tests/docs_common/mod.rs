@@ -20,7 +20,7 @@ pub fn root() -> PathBuf {
 }
 
 /// What the repository copies into a sandbox: everything a documented command reads.
-const SANDBOX_DIRS: &[&str] = &["examples", "grammar", "cells", "stdlib_skills", "tests/fixtures/rapid", "docs"];
+const SANDBOX_DIRS: &[&str] = &["examples", "grammar", "cells", "robots", "stdlib_skills", "tests/fixtures/rapid", "docs"];
 
 /// What running a page's blocks found.
 #[derive(Debug, Default)]
