@@ -542,6 +542,24 @@ impl<C: Controller> Engine<'_, '_, C> {
         self.program().arms.get(arm).and_then(|a| a.skills.get(skill)).map(trace::skill_name).unwrap_or_default()
     }
 
+    /// The skill (with its state) and the plan action an error of the controller's step is
+    /// about: the active skill of the arm an unreachable pose names; nothing for the rest.
+    fn step_error_site(&self, err: &crate::controller::ControllerError) -> (String, Span) {
+        let crate::controller::ControllerError::Unreachable { unit, .. } = err else { return (String::new(), Span::default()) };
+        let Some(a) = self.program().arms.iter().position(|p| p.mec_unit == *unit) else { return (String::new(), Span::default()) };
+        let Some(act) = self.arms.get(a).and_then(|x| x.active.as_ref()) else { return (String::new(), Span::default()) };
+        let skill = self.program().arms.get(a).and_then(|p| p.skills.get(act.skill));
+        let state = skill.and_then(|s| s.parts.get(act.part)).and_then(|p| p.net.states.get(act.state)).map_or("?", |s| s.name.as_str());
+        // A transfer the linker inserted has no action of its own: it leads to the next
+        // skill's, so that action is where the plan commands the pose.
+        let later = self.program().arms.get(a).map_or(&[][..], |p| p.skills.get(act.skill + 1..).unwrap_or_default());
+        let location = skill
+            .and_then(|s| s.actions.get(act.part).or(s.actions.first()))
+            .or_else(|| later.iter().find_map(|s| s.actions.first()))
+            .map_or_else(Span::default, |ac| ac.span);
+        (format!("{}, state `{state}`", self.skill_label(a, act.skill)), location)
+    }
+
     fn run_loop(&mut self) -> u64 {
         let mut cycles: u64 = 0;
         loop {
@@ -569,7 +587,8 @@ impl<C: Controller> Engine<'_, '_, C> {
                 break;
             }
             if let Err(err) = self.ctl.step() {
-                self.errors.push(InterpError::Controller { skill: String::new(), source: err, location: Span::default() });
+                let (skill, location) = self.step_error_site(&err);
+                self.errors.push(InterpError::Controller { skill, source: err, location });
                 self.stop_all();
                 break;
             }

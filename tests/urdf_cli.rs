@@ -88,3 +88,20 @@ fn a_bad_arm_description_is_a_diagnostic_in_the_urdf() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("skillc::cell::bad_value") && err.contains("tipLink"), "{err}");
 }
+
+#[test]
+fn an_arm_driven_into_a_joint_limit_is_reported_at_the_action() {
+    // The YuMi's body at the table top: the right arm cannot reach across for the first
+    // latch; the diagnostic names the transfer, its state and the plan action it leads to.
+    let dir = tempfile::tempdir().unwrap();
+    let plan = format!("{ROOT}/examples/plc_io_module/plan.xml");
+    let mut cell = yumi_cell();
+    for arm in cell["arms"].as_array_mut().unwrap() {
+        arm["base"][2] = 0.0.into();
+    }
+    let path = write_cell(dir.path(), &cell);
+    let (code, out, err) = skillc(&["run", &plan, "--cell", &path, "--force-source", "sensor"]);
+    assert_eq!(code, 1, "{out}\n{err}");
+    assert!(err.contains("skillc::interp::controller") && err.contains("Transfer *11, state `move`") && err.contains("joint 2") && err.contains("beyond its limit"), "{err}");
+    assert!(err.contains("plan.xml:311:7") && err.contains("Close left latch"), "{err}");
+}
