@@ -52,6 +52,24 @@ pub struct DhJoint {
     pub theta_offset: f64,
 }
 
+/// Which joints of a chain are prismatic, one bit per joint (bit `i` for joint `i + 1`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Prismatic(pub u8);
+
+impl Prismatic {
+    /// True when joint `i` (0-based) is prismatic.
+    #[inline]
+    pub fn at(self, i: usize) -> bool {
+        i < 8 && self.0 & (1 << i) != 0
+    }
+
+    /// True when every joint is revolute.
+    pub fn is_none(&self) -> bool {
+        self.0 == 0
+    }
+}
+
 /// Mass properties of one link in its own frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LinkInertial {
@@ -145,6 +163,10 @@ pub struct ArmModel {
     /// DH frame 0; [`ArmModel::gravity`] is gravity there.
     #[serde(default = "FixedFrame::identity", skip_serializing_if = "FixedFrame::is_identity")]
     pub mount: FixedFrame,
+    /// The joints that slide along their z axis instead of turning about it (their joint
+    /// value is added to the row's `d`, in m); none for the Panda and the YuMi.
+    #[serde(default, skip_serializing_if = "Prismatic::is_none")]
+    pub prismatic: Prismatic,
     /// The controller's axis number of each joint along the chain (1-based), when they
     /// differ from the chain's order (the YuMi's: 1, 2, 7, 3, 4, 5, 6).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -203,6 +225,7 @@ impl ArmModel {
                 f(0.56489, 10.336, 0.0035526),
             ]),
             mount: FixedFrame::identity(),
+            prismatic: Prismatic::default(),
             axis_numbers: None,
         }
     }
@@ -300,7 +323,7 @@ impl ArmModel {
                 Translation3::new(0.0, 0.0, self.flange.d),
                 Rotation3::from_axis_angle(&Vector3::z_axis(), self.flange.theta_offset),
             );
-        Chain { d, offset, twist, a, flange_tool: flange * self.tool.pose(), flange }
+        Chain { d, offset, twist, a, prismatic: self.prismatic, flange_tool: flange * self.tool.pose(), flange }
     }
 
     /// Joint-limit midpoints: a well-conditioned default configuration.
@@ -319,6 +342,7 @@ pub struct Chain {
     twist: [[f64; 2]; DOF],
     a: [f64; DOF],
     offset: [f64; DOF],
+    prismatic: Prismatic,
     flange: Pose,
     flange_tool: Pose,
 }
@@ -339,20 +363,41 @@ impl Chain {
         for (i, v) in sc.iter_mut().enumerate() {
             *v = self.joint_angle(q, i).sin_cos();
         }
-        self.frames_from_sin_cos(&sc, out);
+        self.frames_from_sin_cos(&sc, q, out);
     }
 
     /// The DH angle of joint `i` (0-based, `i < DOF`; panics otherwise) at `q`: the joint
-    /// angle plus the row's offset.
+    /// angle plus the row's offset (the offset alone for a prismatic joint).
     #[inline]
     pub fn joint_angle(&self, q: &JointVector, i: usize) -> f64 {
-        q[i] + self.offset[i]
+        if self.prismatic.at(i) {
+            self.offset[i]
+        } else {
+            q[i] + self.offset[i]
+        }
+    }
+
+    /// The DH distance `d` of joint `i` at `q`: the row's, plus the joint value for a
+    /// prismatic joint.
+    #[inline]
+    pub fn joint_distance(&self, q: &JointVector, i: usize) -> f64 {
+        if self.prismatic.at(i) {
+            self.d[i] + q[i]
+        } else {
+            self.d[i]
+        }
+    }
+
+    /// Which joints are prismatic.
+    pub fn prismatic(&self) -> Prismatic {
+        self.prismatic
     }
 
     /// [`Chain::joint_frames_into`] from the `(sin, cos)` of each DH angle
-    /// ([`Chain::joint_angle`]), for a caller that has them at hand.
+    /// ([`Chain::joint_angle`]), for a caller that has them at hand (`q` gives the
+    /// prismatic joints' distances).
     #[inline]
-    pub fn frames_from_sin_cos(&self, sc: &[(f64, f64); DOF], out: &mut [Pose; DOF]) {
+    pub fn frames_from_sin_cos(&self, sc: &[(f64, f64); DOF], q: &JointVector, out: &mut [Pose; DOF]) {
         let mut rot = Matrix3::identity();
         let mut pos = Vector3::zeros();
         for i in 0..DOF {
@@ -366,7 +411,7 @@ impl Chain {
             let a1 = r1 * ca + r2 * sa;
             let a2 = r2 * ca - r1 * sa;
             rot = Matrix3::from_columns(&[r0 * c + a1 * s, a1 * c - r0 * s, a2]);
-            pos += a2 * self.d[i];
+            pos += a2 * self.joint_distance(q, i);
             out[i] = Pose::from_parts(Translation3::from(pos), Rotation3::from_matrix_unchecked(rot));
         }
     }
@@ -395,7 +440,32 @@ impl Chain {
     pub fn forward_and_jacobian(&self, q: &JointVector) -> (Pose, Jacobian) {
         let frames = self.joint_frames(q);
         let tcp = frames[DOF - 1] * self.flange_tool;
-        (tcp, jacobian_at(&frames, &tcp.translation.vector, DOF))
+        (tcp, self.jacobian_at(&frames, &tcp.translation.vector, DOF))
+    }
+
+    /// The geometric Jacobian of a point `p` (base coordinates) rigidly attached to link
+    /// `link` (1-based), as [`jacobian_at`], with a prismatic joint's column its axis
+    /// `[z; 0]`.
+    pub fn jacobian_at(&self, frames: &[Pose; DOF], p: &Vector3<f64>, link: usize) -> Jacobian {
+        let mut j = Jacobian::zeros();
+        self.jacobian_at_into(frames, p, link, &mut j);
+        j
+    }
+
+    /// [`Chain::jacobian_at`] written into `j`.
+    #[inline]
+    pub fn jacobian_at_into(&self, frames: &[Pose; DOF], p: &Vector3<f64>, link: usize, j: &mut Jacobian) {
+        jacobian_at_into(frames, p, link, j);
+        if self.prismatic.is_none() {
+            return;
+        }
+        for (i, f) in frames.iter().enumerate().take(link.min(DOF)) {
+            if self.prismatic.at(i) {
+                let z = f.rotation.matrix().column(2).into_owned();
+                j.fixed_view_mut::<3, 1>(0, i).copy_from(&z);
+                j.fixed_view_mut::<3, 1>(3, i).fill(0.0);
+            }
+        }
     }
 
     /// The geometric Jacobian at the TCP.
@@ -424,7 +494,8 @@ pub fn gram(j: &Jacobian) -> nalgebra::Matrix6<f64> {
 }
 
 /// The geometric Jacobian of a point `p` (base coordinates) rigidly attached to link
-/// `link` (1-based; joints after it do not move it).
+/// `link` (1-based; joints after it do not move it), every joint revolute
+/// ([`Chain::jacobian_at`] knows prismatic joints).
 pub fn jacobian_at(frames: &[Pose; DOF], p: &Vector3<f64>, link: usize) -> Jacobian {
     let mut j = Jacobian::zeros();
     jacobian_at_into(frames, p, link, &mut j);

@@ -25,7 +25,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::truth::dynamic_links;
-use crate::kinematics::{ArmModel, Chain, JointVector, Pose, DOF};
+use crate::kinematics::{ArmModel, Chain, JointVector, Pose, Prismatic, DOF};
 
 /// One link's mass properties in its own frame, as the pass uses them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,6 +40,7 @@ struct Body {
 pub struct MomentumModel {
     bodies: [Body; DOF],
     gravity: Vector3<f64>,
+    prismatic: Prismatic,
 }
 
 /// `p = M(q) dq`, `C(q, dq)^T dq` and `g(q)` at one sample.
@@ -60,6 +61,7 @@ impl MomentumModel {
         MomentumModel {
             bodies: links.map(|l| Body { mass: l.mass, com: Vector3::from(l.com), inertia: l.inertia_matrix() }),
             gravity: arm.gravity(),
+            prismatic: chain.prismatic(),
         }
     }
 
@@ -91,10 +93,13 @@ impl MomentumModel {
             let oi = frames[i].translation.vector;
             let zi = r.column(2).into_owned();
             let vo = v_prev + w_prev.cross(&(oi - o_prev));
-            let wi = w_prev + zi * dq[i];
+            let slides = self.prismatic.at(i);
+            // A revolute joint adds its turn to the link's angular velocity, a prismatic
+            // one its slide to the velocity of every point of the link.
+            let (wi, vi) = if slides { (w_prev, vo + zi * dq[i]) } else { (w_prev + zi * dq[i], vo) };
             let b = &self.bodies[i];
             let ci = oi + r * b.com;
-            let vc = vo + wi.cross(&(ci - oi));
+            let vc = vi + wi.cross(&(ci - oi));
             z[i] = zi;
             o[i] = oi;
             w_before[i] = w_prev;
@@ -104,7 +109,7 @@ impl MomentumModel {
             // Angular momentum about the centre of mass: R I R^T w.
             ang[i] = r * (b.inertia * (r.transpose() * wi));
             w_prev = wi;
-            v_prev = vo;
+            v_prev = vi;
             o_prev = oi;
         }
         // Inward: momentum, angular momentum about the base origin, mass and first
@@ -120,8 +125,18 @@ impl MomentumModel {
             h_sum += ang[k] + c[k].cross(&lin[k]);
             m_sum += m;
             s_sum += c[k] * m;
-            let l_o = h_sum - o[k].cross(&p_sum);
             let zk = &z[k];
+            if self.prismatic.at(k) {
+                // Sliding joint k by `d` moves links k..n rigidly along `z_k`, where the
+                // carrier's velocity field differs by `w_{k-1} x z_k d`: `dT/dq_k =
+                // (w_{k-1} x z_k) . P_k`; its momentum is `z_k . P_k`, its gravity force
+                // `-m z_k . g`.
+                out.p[k] = zk.dot(&p_sum);
+                out.coriolis_t[k] = w_before[k].cross(zk).dot(&p_sum);
+                out.gravity[k] = -m_sum * zk.dot(&self.gravity);
+                continue;
+            }
+            let l_o = h_sum - o[k].cross(&p_sum);
             out.p[k] = zk.dot(&l_o);
             out.coriolis_t[k] = -zk.cross(&v_o[k]).dot(&p_sum) - zk.cross(&w_before[k]).dot(&l_o);
             out.gravity[k] = -zk.dot(&(s_sum - o[k] * m_sum).cross(&self.gravity));

@@ -33,7 +33,7 @@ use super::momentum::{MomentumModel, MomentumTerms};
 use super::online::{OnlineEstimator, OnlineOptions, Tare};
 use super::estimator::Clearance;
 use super::{Calibration, EstimateError, Estimator, FrictionModel, JointSample};
-use crate::kinematics::{jacobian_at, ArmModel, Chain, Jacobian, JointVector, Pose, Wrench, DOF};
+use crate::kinematics::{ArmModel, Chain, Jacobian, JointVector, Pose, Wrench, DOF};
 use crate::span::Span;
 
 /// The last sample's time and momentum, for the next interval.
@@ -99,7 +99,7 @@ impl MomentumResidual {
         let mut frames = [Pose::identity(); DOF];
         self.chain.joint_frames_into(&s.q, &mut frames);
         let tcp = self.chain.tcp_pose(&frames);
-        let jacobian = jacobian_at(&frames, &tcp.translation.vector, DOF);
+        let jacobian = self.chain.jacobian_at(&frames, &tcp.translation.vector, DOF);
         let terms = self.model.terms(&frames, &s.dq);
         let tau_f = self.friction.torque_under_load(&s.dq, &terms.gravity);
         let u = s.tau_mot - tau_f + terms.coriolis_t - terms.gravity;

@@ -57,7 +57,20 @@ fn backward_states(n: usize) -> Vec<JointState> {
 
 #[test]
 fn momentum_terms_match_the_rnea() {
-    let arm = ArmModel::panda();
+    momentum_terms_match_the_rnea_on(&ArmModel::panda());
+}
+
+#[test]
+fn momentum_terms_match_the_rnea_with_a_prismatic_joint() {
+    // The Panda with its third joint sliding along its axis (joint value in m) and its
+    // fifth too: both joint kinds of the RNEA and the momentum pass, side by side.
+    let mut arm = ArmModel::panda();
+    arm.prismatic = crate::kinematics::Prismatic(0b0001_0100);
+    momentum_terms_match_the_rnea_on(&arm);
+}
+
+fn momentum_terms_match_the_rnea_on(arm: &ArmModel) {
+    let arm = arm.clone();
     let chain = arm.chain();
     let links = dynamic_links(&arm, &chain);
     let model = MomentumModel::new(&arm, &chain);
@@ -68,15 +81,15 @@ fn momentum_terms_match_the_rnea() {
     let frames = chain.joint_frames(&q);
     let t = model.terms(&frames, &dq);
     // p = M dq: the RNEA with dq as the acceleration, at rest, without gravity.
-    let p = inverse_dynamics(&links, &frames, &zero, &dq, &Vector3::zeros());
+    let p = inverse_dynamics(&chain, &links, &frames, &zero, &dq, &Vector3::zeros());
     assert!((t.p - p).norm() < 1e-12 * (1.0 + p.norm()), "p {} vs {}", t.p, p);
-    let grav = inverse_dynamics(&links, &frames, &zero, &zero, &g);
+    let grav = inverse_dynamics(&chain, &links, &frames, &zero, &zero, &g);
     assert!((t.gravity - grav).norm() < 1e-10 * (1.0 + grav.norm()), "g {} vs {}", t.gravity, grav);
     // C^T dq = Mdot dq - C dq, Mdot dq by a central difference along dq.
     let h = 1e-6;
-    let m_dq = |q: JointVector| inverse_dynamics(&links, &chain.joint_frames(&q), &zero, &dq, &Vector3::zeros());
+    let m_dq = |q: JointVector| inverse_dynamics(&chain, &links, &chain.joint_frames(&q), &zero, &dq, &Vector3::zeros());
     let mdot_dq = (m_dq(q + dq * h) - m_dq(q - dq * h)) / (2.0 * h);
-    let c_dq = inverse_dynamics(&links, &frames, &dq, &zero, &Vector3::zeros());
+    let c_dq = inverse_dynamics(&chain, &links, &frames, &dq, &zero, &Vector3::zeros());
     let ct = mdot_dq - c_dq;
     assert!((t.coriolis_t - ct).norm() < 1e-6 * (1.0 + ct.norm()), "C^T dq {} vs {}", t.coriolis_t, ct);
     assert!(ct.norm() > 1e-3, "the test speed gives a Coriolis term");

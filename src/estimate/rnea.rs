@@ -5,20 +5,21 @@
 use nalgebra::{Matrix3, Point3, Vector3};
 
 use super::truth::dynamic_links;
-use crate::kinematics::{jacobian_at, ArmModel, Chain, JointVector, LinkInertial, Pose, Wrench, DOF};
+use crate::kinematics::{ArmModel, Chain, JointVector, LinkInertial, Pose, Prismatic, Wrench, DOF};
 
 /// Recursive Newton-Euler inverse dynamics in modified DH frames (Craig, ch. 6):
 /// `H(q) ddq + C(q, dq) dq + tau_grav(q)` for the joint frames of `q`
-/// ([`Chain::joint_frames`]), link mass properties from [`dynamic_links`] and gravity
+/// ([`Chain::joint_frames`]) of `chain` (whose prismatic joints it takes from it), link mass properties from [`dynamic_links`] and gravity
 /// vector `gravity` in base coordinates (pass zero for dynamics only).
 pub fn inverse_dynamics(
+    chain: &Chain,
     links: &[LinkInertial; DOF],
     frames: &[Pose; DOF],
     dq: &JointVector,
     ddq: &JointVector,
     gravity: &Vector3<f64>,
 ) -> JointVector {
-    let geometry = LinkGeometry::from_frames(frames);
+    let geometry = LinkGeometry::from_frames(frames, chain.prismatic());
     let motion = LinkMotion::new(&geometry, dq, ddq, gravity);
     let [tau] = rnea_inward(&BodyLanes::of([&links.map(Body::from)]), &geometry, &motion);
     tau
@@ -32,15 +33,31 @@ pub(crate) struct DhConstants {
     ca: f64,
     sa: f64,
     p: Vector3<f64>,
+    /// A prismatic joint's row: its origin moves along z with the joint value.
+    prismatic: bool,
 }
 
 impl DhConstants {
     pub(crate) fn of(arm: &ArmModel) -> [DhConstants; DOF] {
+        let mut i = 0;
         arm.joints.map(|j| {
             // The same twist values as `ArmModel::chain` uses for the frames.
             let (sa, ca) = j.alpha.sin_cos();
-            DhConstants { ca, sa, p: Vector3::new(j.a, -sa * j.d, ca * j.d) }
+            let prismatic = arm.prismatic.at(i);
+            i += 1;
+            DhConstants { ca, sa, p: Vector3::new(j.a, -sa * j.d, ca * j.d), prismatic }
         })
+    }
+
+    /// The origin of the frame in its parent's at joint value `q` (a prismatic joint
+    /// slides it by `q` along its z axis, which is `(0, -sin(alpha), cos(alpha))` there).
+    #[inline]
+    fn origin(&self, q: f64) -> Vector3<f64> {
+        if self.prismatic {
+            self.p + Vector3::new(0.0, -self.sa * q, self.ca * q)
+        } else {
+            self.p
+        }
     }
 }
 
@@ -94,13 +111,15 @@ impl Link {
 /// shares.
 pub(crate) struct LinkGeometry {
     links: [Link; DOF],
+    /// Which joints slide instead of turning.
+    prismatic: Prismatic,
 }
 
 impl LinkGeometry {
     /// From the chain's constant DH parts and the joint frames: `R_prev^T R_i` is
     /// `RotX(alpha) RotZ(theta)`, whose first row is `(cos theta, -sin theta, 0)`.
     #[inline]
-    pub(crate) fn from_dh(rows: &[DhConstants; DOF], frames: &[Pose; DOF]) -> LinkGeometry {
+    pub(crate) fn from_dh(rows: &[DhConstants; DOF], frames: &[Pose; DOF], q: &JointVector) -> LinkGeometry {
         let mut prev = Vector3::x();
         let mut prev_is_base = true;
         let links = std::array::from_fn(|i| {
@@ -109,15 +128,16 @@ impl LinkGeometry {
             let (c, s) = if prev_is_base { (x[0], -y[0]) } else { (prev.dot(&x), -prev.dot(&y)) };
             prev = x.into_owned();
             prev_is_base = false;
-            let DhConstants { ca, sa, p } = rows[i];
-            Link { c, s, ca, sa, p }
+            let row = &rows[i];
+            Link { c, s, ca: row.ca, sa: row.sa, p: row.origin(q[i]) }
         });
-        LinkGeometry { links }
+        let prismatic = Prismatic(rows.iter().enumerate().fold(0u8, |m, (i, r)| if r.prismatic { m | 1 << i } else { m }));
+        LinkGeometry { links, prismatic }
     }
 
     /// From the joint frames alone (of a modified DH chain): `R_prev^T R_i` and
     /// `R_prev^T (p_i - p_prev)`.
-    pub(crate) fn from_frames(frames: &[Pose; DOF]) -> LinkGeometry {
+    pub(crate) fn from_frames(frames: &[Pose; DOF], prismatic: Prismatic) -> LinkGeometry {
         let mut rp = Matrix3::identity();
         let mut pp = Vector3::zeros();
         let links = std::array::from_fn(|i| {
@@ -129,7 +149,7 @@ impl LinkGeometry {
             pp = pi;
             Link { c: local[(0, 0)], s: -local[(0, 1)], ca: local[(2, 2)], sa: -local[(1, 2)], p }
         });
-        LinkGeometry { links }
+        LinkGeometry { links, prismatic }
     }
 }
 
@@ -152,15 +172,26 @@ impl LinkMotion {
         for i in 0..DOF {
             let l = &geometry.links[i];
             let carried = dw.cross(&l.p) + w.cross(&w.cross(&l.p)) + dv;
-            // The joint turns about its own z axis: `u x (dq z) = (u_y dq, -u_x dq, 0)`.
             let u = l.to_child(&w);
-            let mut dw_new = l.to_child(&dw);
-            dw_new.x += u.y * dq[i];
-            dw_new.y -= u.x * dq[i];
-            dw_new.z += ddq[i];
-            w = Vector3::new(u.x, u.y, u.z + dq[i]);
-            dw = dw_new;
-            dv = l.to_child(&carried);
+            if geometry.prismatic.at(i) {
+                // The joint slides along its own z axis: no rotation of its own, and the
+                // Coriolis and sliding accelerations `2 w x (dq z) + ddq z` (Craig 6.50).
+                w = u;
+                dw = l.to_child(&dw);
+                dv = l.to_child(&carried);
+                dv.x += 2.0 * w.y * dq[i];
+                dv.y -= 2.0 * w.x * dq[i];
+                dv.z += ddq[i];
+            } else {
+                // The joint turns about its own z axis: `u x (dq z) = (u_y dq, -u_x dq, 0)`.
+                let mut dw_new = l.to_child(&dw);
+                dw_new.x += u.y * dq[i];
+                dw_new.y -= u.x * dq[i];
+                dw_new.z += ddq[i];
+                w = Vector3::new(u.x, u.y, u.z + dq[i]);
+                dw = dw_new;
+                dv = l.to_child(&carried);
+            }
             out.w[i] = w;
             out.dw[i] = dw;
             out.dv[i] = dv;
@@ -255,8 +286,10 @@ pub(crate) fn rnea_inward<const N: usize>(bodies: &[BodyLanes<N>; DOF], geometry
             n = lanes(|r, k| idw[r][k] + wiw[r][k] + cf[r][k]);
             f = force;
         }
-        for (t, nz) in tau.iter_mut().zip(n[2]) {
-            t[i] = nz;
+        // A revolute joint carries the moment about its axis, a prismatic one the force.
+        let along = if geometry.prismatic.at(i) { f[2] } else { n[2] };
+        for (t, v) in tau.iter_mut().zip(along) {
+            t[i] = v;
         }
     }
     tau
@@ -270,7 +303,7 @@ pub fn gravity_by_jacobians(arm: &ArmModel, chain: &Chain, q: &JointVector, grav
     let mut tau = JointVector::zeros();
     for (k, l) in links.iter().enumerate() {
         let c = frames[k] * Point3::from(l.com);
-        let j = jacobian_at(&frames, &c.coords, k + 1);
+        let j = chain.jacobian_at(&frames, &c.coords, k + 1);
         let f = Wrench::new(gravity.x, gravity.y, gravity.z, 0.0, 0.0, 0.0) * l.mass;
         tau -= j.transpose() * f;
     }

@@ -252,7 +252,7 @@ fn inverse_dynamics_gravity_matches_point_jacobians() {
     for _ in 0..5 {
         let q = random_config(&mut rng);
         let z = JointVector::zeros();
-        let a = inverse_dynamics(&truth::dynamic_links(&arm, &chain), &chain.joint_frames(&q), &z, &z, &g);
+        let a = inverse_dynamics(&chain, &truth::dynamic_links(&arm, &chain), &chain.joint_frames(&q), &z, &z, &g);
         let b = gravity_by_jacobians(&arm, &chain, &q, &g);
         assert!((a - b).norm() < 1e-9, "{a:?} vs {b:?}");
     }
@@ -278,7 +278,7 @@ fn inverse_dynamics_inertia_matches_the_jacobian_mass_matrix() {
     }
     let ddq = JointVector::from_column_slice(&[0.5, -1.0, 0.3, 0.8, -0.2, 1.1, -0.7]);
     let z = JointVector::zeros();
-    let tau = inverse_dynamics(&truth::dynamic_links(&arm, &chain), &frames, &z, &ddq, &Vector3::zeros());
+    let tau = inverse_dynamics(&chain, &truth::dynamic_links(&arm, &chain), &frames, &z, &ddq, &Vector3::zeros());
     assert!((tau - h * ddq).norm() < 1e-9, "{tau:?} vs {:?}", h * ddq);
 }
 
@@ -774,8 +774,8 @@ fn the_truths_link_transforms_from_the_dh_rows_agree_with_the_frames() {
         };
         let frames = chain.joint_frames(&q);
         let s = t.sample(0.0, &state, &Wrench::zeros());
-        let ff = inverse_dynamics(&links, &frames, &state.dq, &state.ddq, &Vector3::zeros());
-        let grav = inverse_dynamics(&links, &frames, &JointVector::zeros(), &JointVector::zeros(), &g);
+        let ff = inverse_dynamics(&chain, &links, &frames, &state.dq, &state.ddq, &Vector3::zeros());
+        let grav = inverse_dynamics(&chain, &links, &frames, &JointVector::zeros(), &JointVector::zeros(), &g);
         assert!((s.tau_ff - ff).amax() < 1e-9 * (1.0 + ff.amax()), "{:?} vs {ff:?}", s.tau_ff);
         assert!((s.tau_grav - grav).amax() < 1e-9 * (1.0 + grav.amax()), "{:?} vs {grav:?}", s.tau_grav);
         // The estimator's sum from the shared pass is the same sum.

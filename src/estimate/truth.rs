@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use super::rnea::{rnea_inward, Body, BodyLanes, DhConstants, LinkGeometry, LinkMotion};
 pub use super::rnea::{gravity_by_jacobians, inverse_dynamics};
 use super::JointSample;
-use crate::kinematics::{jacobian_at, ArmModel, Chain, Jacobian, JointVector, LinkInertial, Pose, Wrench, DOF};
+use crate::kinematics::{ArmModel, Chain, Jacobian, JointVector, LinkInertial, Pose, Wrench, DOF};
 
 /// Stribeck friction of one joint with load dependence:
 /// `tau = (c(v) + mu |tau_load| + (s - c) exp(-(v/vs)^2)) tanh(v/eps) + b v`
@@ -180,7 +180,7 @@ impl TruthModel {
         if !self.resting(state, f_ext, true, false) {
             let frames = self.chain.joint_frames(&state.q);
             let tcp = self.chain.tcp_pose(&frames);
-            let j = jacobian_at(&frames, &tcp.translation.vector, DOF);
+            let j = self.chain.jacobian_at(&frames, &tcp.translation.vector, DOF);
             self.noiseless(state, f_ext, &frames, &j, true, false);
         }
         self.split_sample(time)
@@ -237,7 +237,7 @@ impl TruthModel {
     /// passes share the link transforms and the outward motion.
     fn noiseless(&mut self, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian, split: bool, combined: bool) {
         let g = self.gravity;
-        let geometry = LinkGeometry::from_dh(&self.dh, frames);
+        let geometry = LinkGeometry::from_dh(&self.dh, frames, &state.q);
         let moving = LinkMotion::new(&geometry, &state.dq, &state.ddq, &g);
         // The real arm's pass and, for the estimator, the model's with the same motion
         // (feed-forward and gravity compensation in one) side by side.

@@ -89,9 +89,9 @@ pub enum KinematicsError {
         #[label("here")]
         location: Span,
     },
-    /// A joint on the chain is neither revolute nor fixed.
-    #[error("joint `{joint}` is {kind}: the arm's joints must be revolute (or fixed, merged into their links)")]
-    #[diagnostic(code(skillc::kinematics::unsupported_joint), help("a continuous joint is a revolute joint without limits: give it type=\"revolute\" and its <limit>; a prismatic, planar, floating or spherical joint has no joint model here"))]
+    /// A joint on the chain is neither revolute, prismatic nor fixed.
+    #[error("joint `{joint}` is {kind}: the arm's joints must be revolute or prismatic (or fixed, merged into their links)")]
+    #[diagnostic(code(skillc::kinematics::unsupported_joint), help("a continuous joint is a revolute joint without limits: give it type=\"revolute\" and its <limit>; a planar, floating or spherical joint has no joint model here"))]
     UnsupportedJoint {
         /// The joint's name.
         joint: String,
@@ -161,7 +161,7 @@ pub const EXPLANATIONS: &[(&str, &str)] = &[
     ("skillc::kinematics::urdf_syntax", "A cell arm with `urdf` is read from a URDF file (the ROS robot description format) with the urdf-rs crate; the file must be well-formed URDF XML."),
     ("skillc::kinematics::unknown_link", "The arm is the chain between the cell's `baseLink` and `tipLink`; both must be links of the URDF."),
     ("skillc::kinematics::not_serial", "skillc models an arm as a serial chain: from the tip link up to the base link, every link is the child of exactly one joint. A tree (two arms on one body) is fine as long as base and tip pick one branch."),
-    ("skillc::kinematics::unsupported_joint", "Joints on the chain must be revolute (they become the arm's axes) or fixed (merged into the neighbouring link). Continuous joints need limits for the simulator's inverse kinematics, so they must be written as revolute with a <limit>."),
+    ("skillc::kinematics::unsupported_joint", "Joints on the chain must be revolute or prismatic (they become the arm's axes) or fixed (merged into the neighbouring link). Continuous joints need limits for the simulator's inverse kinematics, so they must be written as revolute with a <limit>."),
     ("skillc::kinematics::joint_count", "The joint model, the force estimator and the RAPID emission are written for 7-axis arms (the thesis robot, the YuMi, the Panda)."),
     ("skillc::kinematics::missing_inertial", "The simulated real arm computes motor torques from link masses and the estimator subtracts the model's gravity and dynamics; a moving link without an <inertial> would silently weigh nothing."),
     ("skillc::kinematics::urdf_value", "A zero joint axis has no direction, and a NaN or infinite number would poison every evaluation of the chain."),

@@ -1,5 +1,5 @@
 //! A serial arm read from a URDF (with the `urdf-rs` crate) into this module's modified-DH
-//! model: the joints between a base link and a tip link, fixed joints merged into their
+//! model: the revolute and prismatic joints between a base link and a tip link, fixed joints merged into their
 //! neighbours, each joint's frame turned so its axis is z and its x on the common normal
 //! to the next axis (Craig's convention), the links' inertials moved into those frames.
 //!
@@ -17,7 +17,7 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
-use super::{ArmModel, DhJoint, FixedFrame, KinematicsError, LinkInertial, Pose, DOF};
+use super::{ArmModel, DhJoint, FixedFrame, KinematicsError, LinkInertial, Pose, Prismatic, DOF};
 use crate::span::Span;
 
 /// Which part of a URDF is the arm.
@@ -156,10 +156,12 @@ struct Axis<'r> {
     pose: Pose,
     /// The axis (unit), through `pose`'s origin.
     z: Vector3<f64>,
+    /// True for a prismatic joint (it slides along `z`).
+    prismatic: bool,
 }
 
-/// Reads the arm `spec` names out of the URDF `text`: a 7-joint serial chain of revolute
-/// joints from `base_link` to `tip_link`. Every problem is a diagnostic with a span in
+/// Reads the arm `spec` names out of the URDF `text`: a 7-joint serial chain of revolute and
+/// prismatic joints from `base_link` to `tip_link`. Every problem is a diagnostic with a span in
 /// `text`.
 pub fn arm_from_urdf(text: &str, spec: &UrdfArm) -> Result<ArmModel, Vec<KinematicsError>> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| vec![KinematicsError::UrdfSyntax { message: e.to_string(), location: Span::new(0, text.len().min(1)) }])?;
@@ -218,13 +220,13 @@ pub fn arm_from_urdf(text: &str, spec: &UrdfArm) -> Result<ArmModel, Vec<Kinemat
         pose *= pose_of(&j.origin);
         match j.joint_type {
             urdf_rs::JointType::Fixed => {}
-            urdf_rs::JointType::Revolute => {
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => {
                 let a = Vector3::from(j.axis.xyz.0);
                 if !(a.norm() > 1e-9) || a.iter().any(|v| !v.is_finite()) {
                     errors.push(KinematicsError::UrdfValue { what: format!("the axis of joint `{}`", j.name), problem: "is zero or not finite".into(), location: joint_span(&j.name) });
                     continue;
                 }
-                axes.push(Axis { joint: j, pose, z: pose.rotation * a.normalize() });
+                axes.push(Axis { joint: j, pose, z: pose.rotation * a.normalize(), prismatic: j.joint_type == urdf_rs::JointType::Prismatic });
             }
             ref other => errors.push(KinematicsError::UnsupportedJoint {
                 joint: j.name.clone(),
@@ -340,6 +342,7 @@ pub fn arm_from_urdf(text: &str, spec: &UrdfArm) -> Result<ArmModel, Vec<Kinemat
     if !errors.is_empty() {
         return Err(errors);
     }
+    let prismatic = Prismatic(axes.iter().enumerate().fold(0u8, |m, (i, a)| if a.prismatic { m | 1 << i } else { m }));
     let tool = dh[DOF - 1].inverse() * tip * spec.tool.pose();
     let tool_inertial = match spec.tool_inertial {
         Some(t) => {
@@ -362,6 +365,7 @@ pub fn arm_from_urdf(text: &str, spec: &UrdfArm) -> Result<ArmModel, Vec<Kinemat
         tool_inertial,
         published_friction: None,
         mount: frame_of(&mount),
+        prismatic,
         axis_numbers: order,
     };
     let problems = arm.validate();

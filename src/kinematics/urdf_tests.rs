@@ -37,9 +37,12 @@ fn direct(text: &str, base: &str, tip: &str, q: &JointVector) -> (Pose, Vec<(f64
     let mut masses = Vec::new();
     for j in path {
         pose *= urdf_pose(&j.origin);
+        let axis = Unit::new_normalize(Vector3::from(j.axis.xyz.0));
         if j.joint_type == urdf_rs::JointType::Revolute {
-            let axis = Unit::new_normalize(Vector3::from(j.axis.xyz.0));
             pose *= Pose::from_parts(Translation3::identity(), Rotation3::from_axis_angle(&axis, q[k]));
+            k += 1;
+        } else if j.joint_type == urdf_rs::JointType::Prismatic {
+            pose *= Pose::from_parts(Translation3::from(axis.into_inner() * q[k]), Rotation3::identity());
             k += 1;
         }
         let l = robot.links.iter().find(|l| l.name == j.child.link).unwrap();
@@ -92,7 +95,7 @@ fn the_yumi_gravity_torques_are_the_slope_of_its_potential_energy() {
     };
     for q in configs() {
         let z = JointVector::zeros();
-        let tau = inverse_dynamics(&links, &chain.joint_frames(&q), &z, &z, &arm.gravity());
+        let tau = inverse_dynamics(&chain, &links, &chain.joint_frames(&q), &z, &z, &arm.gravity());
         for i in 0..DOF {
             let h = 1e-6;
             let (mut up, mut down) = (q, q);
@@ -153,8 +156,8 @@ fn the_panda_written_as_a_urdf_reads_back_as_the_same_arm() {
         // torques, with and without gravity.
         let dq = JointVector::from_fn(|i, _| 0.3 - 0.1 * i as f64);
         let ddq = JointVector::from_fn(|i, _| 0.5 * (i as f64) - 1.0);
-        let ta = inverse_dynamics(&dynamic_links(&arm, &a), &a.joint_frames(&q), &dq, &ddq, &arm.gravity());
-        let tb = inverse_dynamics(&dynamic_links(&panda, &b), &b.joint_frames(&q), &dq, &ddq, &panda.gravity());
+        let ta = inverse_dynamics(&a, &dynamic_links(&arm, &a), &a.joint_frames(&q), &dq, &ddq, &arm.gravity());
+        let tb = inverse_dynamics(&b, &dynamic_links(&panda, &b), &b.joint_frames(&q), &dq, &ddq, &panda.gravity());
         assert!((ta - tb).abs().max() < 1e-9, "{q:?}: {ta:?} against {tb:?}");
         let _ = z;
     }
@@ -199,4 +202,50 @@ fn bad_urdfs_are_diagnosed_at_the_element() {
     assert_eq!(arm.axis_numbers, Some([1, 2, 7, 3, 4, 5, 6]));
     // Not XML at all.
     assert_eq!(codes("<robot", &yumi_right()), ["skillc::kinematics::urdf_syntax"]);
+}
+
+#[test]
+fn a_prismatic_joint_reads_slides_and_weighs_as_the_file_says() {
+    // The Panda's URDF with its first joint a linear axis (a 7-axis arm on a rail would be
+    // the same), along a tilted axis so the DH conversion has work to do.
+    let text = panda_urdf().replacen(
+        r#"<joint name="j1" type="revolute"><parent link="base"/><child link="link1"/><origin xyz="0 -0 0.333" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-2.8973" upper="2.8973""#,
+        r#"<joint name="j1" type="prismatic"><parent link="base"/><child link="link1"/><origin xyz="0.1 0 0.333" rpy="0 0 0"/><axis xyz="1 0 0.2"/><limit lower="-0.5" upper="0.5""#,
+        1,
+    );
+    assert!(text.contains(r#"type="prismatic""#), "the rail replaced the first joint");
+    let arm = arm_from_urdf(&text, &UrdfArm { base_link: "base".into(), tip_link: "flange".into(), joint_order: None, tool: FixedFrame::identity(), tool_inertial: None }).unwrap();
+    assert_eq!(arm.prismatic, Prismatic(1));
+    let chain = arm.chain();
+    let mount = arm.mount.pose();
+    let links = dynamic_links(&arm, &chain);
+    let energy = |q: &JointVector| -> f64 {
+        let (_, masses) = direct(&text, "base", "flange", q);
+        masses.iter().map(|(m, c)| m * crate::estimate::GRAVITY * c.z).sum()
+    };
+    for mut q in configs() {
+        q[0] = 0.3 * q[0].sin();
+        let ours = mount * chain.forward(&q);
+        let (theirs, _) = direct(&text, "base", "flange", &q);
+        assert!((ours.translation.vector - theirs.translation.vector).norm() < 1e-12, "{q:?}");
+        assert!(rotation_difference(&ours, &theirs).norm() < 1e-12, "{q:?}");
+        // The Jacobian's first column is the rail's axis (in DH frame 0), no rotation.
+        let j = chain.jacobian(&q);
+        let h = 1e-6;
+        let (mut up, mut down) = (q, q);
+        up[0] += h;
+        down[0] -= h;
+        let v = (chain.forward(&up).translation.vector - chain.forward(&down).translation.vector) / (2.0 * h);
+        assert!((j.fixed_view::<3, 1>(0, 0) - v).norm() < 1e-8 && j.fixed_view::<3, 1>(3, 0).norm() == 0.0, "{j}");
+        // Gravity on the rail is the slope of the potential energy along it.
+        let z = JointVector::zeros();
+        let tau = inverse_dynamics(&chain, &links, &chain.joint_frames(&q), &z, &z, &arm.gravity());
+        for i in 0..DOF {
+            let (mut up, mut down) = (q, q);
+            up[i] += h;
+            down[i] -= h;
+            let slope = (energy(&up) - energy(&down)) / (2.0 * h);
+            assert!((tau[i] - slope).abs() < 1e-6, "joint {} at {q:?}: RNEA {} against dV/dq {slope}", i + 1, tau[i]);
+        }
+    }
 }

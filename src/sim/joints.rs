@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{pose_to_iso, Pose};
 use crate::estimate::truth::{JointState, TruthModel};
 use crate::estimate::JointSample;
-use crate::kinematics::{jacobian_at, jacobian_at_into, ArmModel, Chain, Jacobian, JointVector, Pose as ArmPose, Wrench as ArmWrench, DOF};
+use crate::kinematics::{ArmModel, Chain, Jacobian, JointVector, Pose as ArmPose, Wrench as ArmWrench, DOF};
 
 /// Position tolerance of the IK solution, m (0.1 um: finite differences of the angles
 /// must not see the solver's residual).
@@ -187,9 +187,9 @@ impl Kinematics {
         let angles: [f64; DOF] = std::array::from_fn(|i| chain.joint_angle(q, i));
         let sin_cos = angles.map(f64::sin_cos);
         let mut frames = [ArmPose::identity(); DOF];
-        chain.frames_from_sin_cos(&sin_cos, &mut frames);
+        chain.frames_from_sin_cos(&sin_cos, q, &mut frames);
         let pose = chain.tcp_pose(&frames);
-        let jacobian = jacobian_at(&frames, &pose.translation.vector, DOF);
+        let jacobian = chain.jacobian_at(&frames, &pose.translation.vector, DOF);
         Kinematics { frames, pose, jacobian, angles, sin_cos, carried: 0 }
     }
 
@@ -204,9 +204,9 @@ impl Kinematics {
         }
         self.angles = angles;
         self.carried = if carry { self.carried + 1 } else { 0 };
-        chain.frames_from_sin_cos(&self.sin_cos, &mut self.frames);
+        chain.frames_from_sin_cos(&self.sin_cos, q, &mut self.frames);
         self.pose = chain.tcp_pose(&self.frames);
-        jacobian_at_into(&self.frames, &self.pose.translation.vector, DOF, &mut self.jacobian);
+        chain.jacobian_at_into(&self.frames, &self.pose.translation.vector, DOF, &mut self.jacobian);
     }
 }
 
