@@ -153,3 +153,25 @@ fn no_force_source_means_no_force_sensor() {
     c.force_source = ForceSource::None;
     assert!(!c.has_sensor(&c.arms[0], "force"));
 }
+
+#[test]
+fn urdf_arms_name_their_links_and_base() {
+    let arm = |extra: &str, dof: u32| format!(r#"{{"name":"x","forceSource":"none","arms":[{{"mecUnit":"A","number":1,"dof":{dof},"home":[0,0,0,0,0,0]{extra}}}]}}"#);
+    let fields = |text: &str| -> Vec<String> {
+        Cell::from_json(text).err().unwrap_or_default().iter().filter_map(|e| match e {
+            CellError::BadValue { field, .. } => Some(field.clone()),
+            _ => None,
+        }).collect()
+    };
+    let good = r#","urdf":"r.urdf","baseLink":"b","tipLink":"t","base":[0,0,0,0,0,0],"tool":[0,0,136,0,0,0]"#;
+    let c = Cell::from_json(&arm(good, 7)).unwrap();
+    let spec = c.arms[0].urdf_arm().unwrap();
+    assert_eq!((spec.base_link.as_str(), spec.tip_link.as_str()), ("b", "t"));
+    assert!((spec.tool.xyz[2] - 0.136).abs() < 1e-15, "the tool is read in mm: {:?}", spec.tool);
+    // No model until the URDF is read: the built-in Panda stands in.
+    assert_eq!(c.arms[0].joint_model().name, "franka_panda");
+    assert_eq!(fields(&arm(r#","urdf":"r.urdf""#, 7)), ["baseLink", "tipLink", "base"]);
+    assert_eq!(fields(&arm(good, 6)), ["urdf"]);
+    assert_eq!(fields(&arm(r#","tipLink":"t","jointOrder":["a"]"#, 7)), ["tipLink", "jointOrder"]);
+    assert_eq!(fields(&arm(r#","urdf":"r.urdf","baseLink":"b","tipLink":"t","base":[0,0,0,0,0,0],"tool":[0,0,1e999,0,0,0]"#, 7)), Vec::<String>::new(), "JSON has no infinity: a syntax error, not a bad value");
+}
