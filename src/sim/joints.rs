@@ -119,15 +119,14 @@ pub fn solve(chain: &Chain, model: &ArmModel, target: &ArmPose, seed: &JointVect
 const START_SEEDS: usize = 64;
 
 /// The first solve of a run: from the Panda's "ready" configuration (the Panda always
-/// starts there), else from the joint-limit midpoints and [`START_SEEDS`] configurations
-/// spread over the limits (a fixed sequence, so every run of an arm starts alike), keeping
-/// the solution farthest from its joint limits.
+/// starts there), else from the joint-limit midpoints, else from [`START_SEEDS`]
+/// configurations spread over the limits (a fixed sequence, so every run of an arm starts
+/// alike): the first that reaches the pose. Which one matters little: the caller then
+/// settles the elbow in the null space, away from the limits.
 fn start_configuration(chain: &Chain, model: &ArmModel, target: &ArmPose) -> Result<JointVector, IkFailure> {
     let first = solve(chain, model, target, &crate::estimate::report::ready_pose(), IK_ITERATIONS_INITIAL);
     let Err(failure) = first else { return first };
-    let margin = |q: &JointVector| (0..DOF).map(|i| (q[i] - model.limits[i][0]).min(model.limits[i][1] - q[i])).fold(f64::INFINITY, f64::min);
     let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(0x5eed);
-    let mut best: Option<(f64, JointVector)> = None;
     for k in 0..=START_SEEDS {
         let seed = if k == 0 {
             model.mid_configuration()
@@ -138,13 +137,10 @@ fn start_configuration(chain: &Chain, model: &ArmModel, target: &ArmPose) -> Res
             })
         };
         if let Ok(q) = solve(chain, model, target, &seed, IK_ITERATIONS_INITIAL) {
-            let m = margin(&q);
-            if best.is_none_or(|(b, _)| m > b) {
-                best = Some((m, q));
-            }
+            return Ok(q);
         }
     }
-    best.map(|(_, q)| q).ok_or(failure)
+    Err(failure)
 }
 
 /// Largest change of every DH angle (rad) since the last evaluation for which
