@@ -249,3 +249,52 @@ fn a_prismatic_joint_reads_slides_and_weighs_as_the_file_says() {
         }
     }
 }
+
+#[test]
+fn parallel_and_collinear_axes_convert_exactly() {
+    // A UR-like arm: three parallel shoulder-elbow-wrist axes, then two collinear ones
+    // (a wrist roll on the forearm's axis), with offsets in every direction and a tilted
+    // origin, where the common normal is not unique.
+    let joints = [
+        ("0 0 0.15", "0 0 0", "0 0 1"),
+        ("0 0.12 0.05", "1.5707963 0 0", "0 0 1"),
+        ("-0.42 0 0.02", "0 0 0", "0 0 1"),
+        ("-0.39 0 -0.11", "0 0 0.3", "0 0 1"),
+        ("0 0 0.09", "0 0 0", "0 0 1"),
+        ("0 0.1 0", "-1.5707963 0 0", "0 0 1"),
+        ("0 0 0.08", "0.2 -0.1 0", "0 0 -1"),
+    ];
+    let inertial = r#"<inertial><origin xyz="0.01 0.02 0.03" rpy="0.1 0.2 0.3"/><mass value="1.5"/><inertia ixx="0.01" ixy="0.001" ixz="0" iyy="0.02" iyz="0.002" izz="0.015"/></inertial>"#;
+    let mut text = String::from("<robot name=\"ur\"><link name=\"l0\"/>");
+    for (i, (xyz, rpy, axis)) in joints.iter().enumerate() {
+        text += &format!(
+            r#"<joint name="j{n}" type="revolute"><parent link="l{i}"/><child link="l{n}"/><origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint><link name="l{n}">{inertial}</link>"#,
+            n = i + 1
+        );
+    }
+    text += "</robot>";
+    let arm = arm_from_urdf(&text, &UrdfArm { base_link: "l0".into(), tip_link: "l7".into(), joint_order: None, tool: FixedFrame::identity(), tool_inertial: None }).unwrap();
+    let chain = arm.chain();
+    let mount = arm.mount.pose();
+    let links = dynamic_links(&arm, &chain);
+    let energy = |q: &JointVector| -> f64 {
+        let (_, masses) = direct(&text, "l0", "l7", q);
+        masses.iter().map(|(m, c)| m * crate::estimate::GRAVITY * c.z).sum()
+    };
+    for q in configs() {
+        let ours = mount * chain.forward(&q);
+        let (theirs, _) = direct(&text, "l0", "l7", &q);
+        assert!((ours.translation.vector - theirs.translation.vector).norm() < 1e-12, "{q:?}");
+        assert!(rotation_difference(&ours, &theirs).norm() < 1e-12, "{q:?}");
+        let z = JointVector::zeros();
+        let tau = inverse_dynamics(&chain, &links, &chain.joint_frames(&q), &z, &z, &arm.gravity());
+        for i in 0..DOF {
+            let h = 1e-6;
+            let (mut up, mut down) = (q, q);
+            up[i] += h;
+            down[i] -= h;
+            let slope = (energy(&up) - energy(&down)) / (2.0 * h);
+            assert!((tau[i] - slope).abs() < 1e-6, "joint {} at {q:?}: RNEA {} against dV/dq {slope}", i + 1, tau[i]);
+        }
+    }
+}
