@@ -439,21 +439,39 @@ impl Cell {
     /// Reads the joint model of every arm that names a `urdf` (relative to `dir`, the cell
     /// file's folder) into [`Arm::model`]. Every arm is tried; the problems come back per
     /// file, with the file's text for rendering.
-    pub fn read_urdf_models(&mut self, dir: &std::path::Path) -> Result<(), Vec<UrdfProblem>> {
+    /// `src` is the cell file's text: a problem with a value the cell gives (a link or
+    /// joint name) is located there ([`UrdfProblem::in_cell`]).
+    pub fn read_urdf_models(&mut self, dir: &std::path::Path, src: &str) -> Result<(), Vec<UrdfProblem>> {
         let mut problems = Vec::new();
-        for arm in &mut self.arms {
+        let strings = quoted_strings(src);
+        let arm_spans = arm_spans(src);
+        for (i, arm) in self.arms.iter_mut().enumerate() {
             let (Some(file), Some(spec)) = (arm.urdf.clone(), arm.urdf_arm()) else { continue };
             let path = dir.join(&file);
             let text = match std::fs::read_to_string(&path) {
                 Ok(t) => t,
                 Err(e) => {
-                    problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path, text: String::new(), errors: Vec::new(), unreadable: Some(e.to_string()) });
+                    problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path, text: String::new(), errors: Vec::new(), in_cell: Vec::new(), unreadable: Some(e.to_string()) });
                     continue;
                 }
             };
             match crate::kinematics::arm_from_urdf(&text, &spec) {
                 Ok(model) => arm.model = Some(model),
-                Err(errors) => problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path, text, errors, unreadable: None }),
+                Err(errors) => {
+                    // The arm's own values are the ones inside its object in the file.
+                    let within = arm_spans.get(i).copied().unwrap_or(Span::new(0, src.len()));
+                    let (in_cell, errors): (Vec<_>, Vec<_>) = errors.into_iter().partition(|e| e.cell_value().is_some());
+                    let in_cell = in_cell
+                        .into_iter()
+                        .map(|e| {
+                            let value = e.cell_value().unwrap_or_default().to_string();
+                            let hits = strings.get(value.as_str()).map_or(&[][..], Vec::as_slice);
+                            let inside = hits.iter().find(|&&o| within.start <= o && o < within.end).or(hits.first());
+                            e.at(inside.map_or(within, |&o| Span::new(o, o + value.len() + 2)))
+                        })
+                        .collect();
+                    problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path, text, errors, in_cell, unreadable: None });
+                }
             }
         }
         if problems.is_empty() {
@@ -489,10 +507,33 @@ pub struct UrdfProblem {
     pub path: std::path::PathBuf,
     /// Its text (empty when it could not be read), which the diagnostics' spans point into.
     pub text: String,
-    /// What is wrong with the file's arm.
+    /// What is wrong with the file's arm, located in the URDF.
     pub errors: Vec<crate::kinematics::KinematicsError>,
+    /// What is wrong with the names the cell gives for it (links, joint order), located
+    /// in the cell file.
+    pub in_cell: Vec<crate::kinematics::KinematicsError>,
     /// Why the file could not be read, when it could not.
     pub unreadable: Option<String>,
+}
+
+/// Where each arm's object is in the cell file's text, in order (empty when the text does
+/// not parse that far, which [`Cell::from_json`] has refused before).
+fn arm_spans(src: &str) -> Vec<Span> {
+    #[derive(Deserialize)]
+    struct Arms<'a> {
+        #[serde(borrow, default)]
+        arms: Vec<&'a serde_json::value::RawValue>,
+    }
+    let Ok(parsed) = serde_json::from_str::<Arms>(src) else { return Vec::new() };
+    parsed
+        .arms
+        .iter()
+        .map(|raw| {
+            // The raw value borrows from `src`: its offset is the distance between the two.
+            let start = (raw.get().as_ptr() as usize).saturating_sub(src.as_ptr() as usize).min(src.len());
+            Span::new(start, (start + raw.get().len()).min(src.len()))
+        })
+        .collect()
 }
 
 /// Byte offset of a 1-based line and column.

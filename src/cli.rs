@@ -540,19 +540,20 @@ pub fn load_cell(path: Option<&Path>, format: Format) -> Result<Cell, ExitCode> 
         report_errors(&errs, &path.display().to_string(), &text, format);
         ExitCode::from(1)
     })?;
-    read_arm_models(&mut cell, path, format)?;
+    read_arm_models(&mut cell, path, &text, format)?;
     Ok(cell)
 }
 
-/// Reads the joint models of the arms of the cell file at `path` that name a URDF
-/// ([`Cell::read_urdf_models`]), reporting every problem against its file.
-pub fn read_arm_models(cell: &mut Cell, path: &Path, format: Format) -> Result<(), ExitCode> {
-    cell.read_urdf_models(path.parent().unwrap_or(Path::new("."))).map_err(|problems| {
+/// Reads the joint models of the arms of the cell file at `path` (its text `text`) that
+/// name a URDF ([`Cell::read_urdf_models`]), reporting every problem against its file.
+pub fn read_arm_models(cell: &mut Cell, path: &Path, text: &str, format: Format) -> Result<(), ExitCode> {
+    cell.read_urdf_models(path.parent().unwrap_or(Path::new(".")), text).map_err(|problems| {
         for p in problems {
             let file = p.path.display().to_string();
             match p.unreadable {
                 Some(why) => errln!("error: arm {}: cannot read the URDF `{file}`: {why}", p.arm),
                 None => {
+                    report_errors(&p.in_cell, &path.display().to_string(), text, format);
                     report_errors(&p.errors, &file, &p.text, format);
                     errln!("note: arm {}'s joint model is read from `{file}` (`urdf` in the cell)", p.arm);
                 }

@@ -66,7 +66,10 @@ fn a_bad_arm_description_is_a_diagnostic_in_the_urdf() {
     let (code, _, err) = skillc(&["link", &plan, "--cell", &path]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("skillc::kinematics::unknown_link") && err.contains("did you mean `yumi_link_7_r`?"), "{err}");
-    assert!(err.contains("yumi.urdf:6:1") && err.contains("arm ROB_R"), "{err}");
+    // Shown where the cell names it, at the right arm.
+    let cell_text = std::fs::read_to_string(&path).unwrap();
+    let line = cell_text.lines().position(|l| l.contains("\"yumi_link_7\"")).unwrap() + 1;
+    assert!(err.contains(&format!("cell.json:{line}:")) && err.contains("arm ROB_R"), "{err}");
     // A joint order with a joint of the other arm.
     let mut cell = yumi_cell();
     cell["arms"][1]["jointOrder"][6] = "yumi_joint_6_r".into();
@@ -74,6 +77,13 @@ fn a_bad_arm_description_is_a_diagnostic_in_the_urdf() {
     let (code, _, err) = skillc(&["run", &plan, "--cell", &path, "--force-source", "sensor"]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("skillc::kinematics::joint_order") && err.contains("`yumi_joint_6_r` is not a movable joint"), "{err}");
+    // The stranger in the left arm's order is shown in the left arm's, not the right arm's
+    // (where the same name is right); the joint it displaced is shown in the URDF.
+    let cell_text = std::fs::read_to_string(&path).unwrap();
+    let second = cell_text.match_indices("\"yumi_joint_6_r\"").map(|(o, _)| o).nth(1).unwrap();
+    let line = cell_text[..second].lines().count();
+    assert!(err.contains(&format!("cell.json:{line}:")), "line {line}: {err}");
+    assert!(err.contains("joint `yumi_joint_6_l` of the chain is missing") && err.contains("yumi.urdf:"), "{err}");
     // No such file; a URDF without its links; a cell arm with a URDF but no tip link.
     let mut cell = yumi_cell();
     cell["arms"][0]["urdf"] = "../robots/none.urdf".into();

@@ -147,7 +147,7 @@ fn read_cell(path: &Path, unit: Option<&str>) -> Result<(Cell, String), ExitCode
             }
             ExitCode::from(1)
         })?;
-        super::read_arm_models(&mut cell, path, super::Format::default())?;
+        super::read_arm_models(&mut cell, path, &text, super::Format::default())?;
         cell
     } else {
         Cell::default_dual_arm()

@@ -75,8 +75,8 @@ pub enum KinematicsError {
         /// "did you mean" or the links there are.
         #[help]
         help: String,
-        /// The robot element.
-        #[label("this robot")]
+        /// The name in the cell file (the robot element, for a caller without one).
+        #[label("no such link in the URDF")]
         location: Span,
     },
     /// The links from the tip to the base are not a serial chain.
@@ -143,6 +143,8 @@ pub enum KinematicsError {
     JointOrder {
         /// What is wrong.
         problem: String,
+        /// The name in the cell's `jointOrder` it is about, when it is one there.
+        name: Option<String>,
         /// "did you mean" or what to do.
         #[help]
         help: String,
@@ -150,6 +152,37 @@ pub enum KinematicsError {
         #[label("here")]
         location: Span,
     },
+}
+
+impl KinematicsError {
+    /// The value of the cell file this error is about, when it is one (a link or joint
+    /// name the cell gives), so that it can be shown there instead of in the URDF.
+    pub fn cell_value(&self) -> Option<&str> {
+        match self {
+            KinematicsError::UnknownLink { name, .. } => Some(name),
+            KinematicsError::JointOrder { name: Some(n), .. } => Some(n),
+            _ => None,
+        }
+    }
+
+    /// The same error located at `span` (in another file).
+    pub fn at(mut self, span: Span) -> KinematicsError {
+        match &mut self {
+            KinematicsError::Malformed { location, .. }
+            | KinematicsError::NonFinite { location, .. }
+            | KinematicsError::BadLimits { location, .. }
+            | KinematicsError::NegativeMass { location, .. }
+            | KinematicsError::UrdfSyntax { location, .. }
+            | KinematicsError::UnknownLink { location, .. }
+            | KinematicsError::NotSerial { location, .. }
+            | KinematicsError::UnsupportedJoint { location, .. }
+            | KinematicsError::JointCount { location, .. }
+            | KinematicsError::MissingInertial { location, .. }
+            | KinematicsError::UrdfValue { location, .. }
+            | KinematicsError::JointOrder { location, .. } => *location = span,
+        }
+        self
+    }
 }
 
 /// Long explanations, for `skillc explain`.

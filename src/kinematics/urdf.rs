@@ -328,14 +328,15 @@ pub fn arm_from_urdf(text: &str, spec: &UrdfArm) -> Result<ArmModel, Vec<Kinemat
         let chain: Vec<&str> = axes.iter().map(|a| a.joint.name.as_str()).collect();
         for name in order {
             if !chain.contains(&name.as_str()) {
-                errors.push(KinematicsError::JointOrder { problem: format!("`{name}` is not a movable joint between the base and the tip"), help: crate::suggest::hint(name, &chain, ""), location: at.robot });
+                errors.push(KinematicsError::JointOrder { problem: format!("`{name}` is not a movable joint between the base and the tip"), name: Some(name.clone()), help: crate::suggest::hint(name, &chain, ""), location: at.robot });
             }
         }
         for name in &chain {
             let n = order.iter().filter(|o| o == name).count();
             if n != 1 {
                 let problem = if n == 0 { format!("joint `{name}` of the chain is missing") } else { format!("joint `{name}` is named {n} times") };
-                errors.push(KinematicsError::JointOrder { problem, help: "name each of the chain's seven movable joints once, in the controller's axis order".into(), location: joint_span(name) });
+                let twice = (n > 1).then(|| name.to_string());
+                errors.push(KinematicsError::JointOrder { problem, name: twice, help: "name each of the chain's seven movable joints once, in the controller's axis order".into(), location: joint_span(name) });
             }
         }
     }
