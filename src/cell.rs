@@ -445,17 +445,32 @@ impl Cell {
         let mut problems = Vec::new();
         let strings = quoted_strings(src);
         let arm_spans = arm_spans(src);
+        // Each file is read and parsed once, however many arms it describes; a file that
+        // cannot be read or parsed is reported once.
+        let mut files: std::collections::HashMap<std::path::PathBuf, (String, Option<crate::kinematics::UrdfFile>)> = std::collections::HashMap::new();
         for (i, arm) in self.arms.iter_mut().enumerate() {
             let (Some(file), Some(spec)) = (arm.urdf.clone(), arm.urdf_arm()) else { continue };
             let path = dir.join(&file);
-            let text = match std::fs::read_to_string(&path) {
-                Ok(t) => t,
-                Err(e) => {
-                    problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path, text: String::new(), errors: Vec::new(), in_cell: Vec::new(), unreadable: Some(e.to_string()) });
-                    continue;
-                }
-            };
-            match crate::kinematics::arm_from_urdf(&text, &spec) {
+            if !files.contains_key(&path) {
+                let text = match std::fs::read_to_string(&path) {
+                    Ok(t) => t,
+                    Err(e) => {
+                        problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path: path.clone(), text: String::new(), errors: Vec::new(), in_cell: Vec::new(), unreadable: Some(e.to_string()) });
+                        files.insert(path, (String::new(), None));
+                        continue;
+                    }
+                };
+                let parsed = match crate::kinematics::UrdfFile::parse(&text) {
+                    Ok(f) => Some(f),
+                    Err(errors) => {
+                        problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path: path.clone(), text: text.clone(), errors, in_cell: Vec::new(), unreadable: None });
+                        None
+                    }
+                };
+                files.insert(path.clone(), (text, parsed));
+            }
+            let Some((text, Some(urdf))) = files.get(&path) else { continue };
+            match urdf.arm(&spec) {
                 Ok(model) => arm.model = Some(model),
                 Err(errors) => {
                     // The arm's own values are the ones inside its object in the file.
@@ -470,7 +485,7 @@ impl Cell {
                             e.at(inside.map_or(within, |&o| Span::new(o, o + value.len() + 2)))
                         })
                         .collect();
-                    problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path, text, errors, in_cell, unreadable: None });
+                    problems.push(UrdfProblem { arm: arm.mec_unit.clone(), path, text: text.clone(), errors, in_cell, unreadable: None });
                 }
             }
         }

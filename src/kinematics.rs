@@ -16,7 +16,7 @@ pub mod urdf;
 mod urdf_tests;
 
 pub use error::KinematicsError;
-pub use urdf::{arm_from_urdf, UrdfArm};
+pub use urdf::{arm_from_urdf, UrdfArm, UrdfFile};
 
 use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, SMatrix, SVector, Translation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};

@@ -91,6 +91,12 @@ fn a_bad_arm_description_is_a_diagnostic_in_the_urdf() {
     let (code, _, err) = skillc(&["link", &plan, "--cell", &path]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("cannot read the URDF") && err.contains("none.urdf"), "{err}");
+    // A URDF that does not parse, shared by both arms: one diagnostic, not one per arm.
+    let path = write_cell(dir.path(), &yumi_cell());
+    std::fs::write(dir.path().join("robots/yumi.urdf"), "<robot name=\"yumi\"><link name=").unwrap();
+    let (code, _, err) = skillc(&["link", &plan, "--cell", &path]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(err.matches("skillc::kinematics::urdf_syntax").count(), 1, "{err}");
     let mut cell = yumi_cell();
     cell["arms"][0].as_object_mut().unwrap().remove("tipLink");
     let path = write_cell(dir.path(), &cell);

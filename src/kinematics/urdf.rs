@@ -164,8 +164,29 @@ struct Axis<'r> {
 /// prismatic joints from `base_link` to `tip_link`. Every problem is a diagnostic with a span in
 /// `text`.
 pub fn arm_from_urdf(text: &str, spec: &UrdfArm) -> Result<ArmModel, Vec<KinematicsError>> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| vec![KinematicsError::UrdfSyntax { message: e.to_string(), location: Span::new(0, text.len().min(1)) }])?;
-    let at = locate(text);
+    UrdfFile::parse(text)?.arm(spec)
+}
+
+/// A URDF read once, for every arm a cell takes from it (the YuMi's two).
+pub struct UrdfFile {
+    robot: urdf_rs::Robot,
+    at: Elements,
+}
+
+impl UrdfFile {
+    /// Parses `text` (urdf-rs) and locates its elements.
+    pub fn parse(text: &str) -> Result<UrdfFile, Vec<KinematicsError>> {
+        let robot = urdf_rs::read_from_string(text).map_err(|e| vec![KinematicsError::UrdfSyntax { message: e.to_string(), location: Span::new(0, text.len().min(1)) }])?;
+        Ok(UrdfFile { robot, at: locate(text) })
+    }
+
+    /// The arm `spec` names, as [`arm_from_urdf`] reads it.
+    pub fn arm(&self, spec: &UrdfArm) -> Result<ArmModel, Vec<KinematicsError>> {
+        arm_of(&self.robot, &self.at, spec)
+    }
+}
+
+fn arm_of(robot: &urdf_rs::Robot, at: &Elements, spec: &UrdfArm) -> Result<ArmModel, Vec<KinematicsError>> {
     let link_names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
     let missing = |name: &str, role: &str| KinematicsError::UnknownLink {
         name: name.to_string(),
