@@ -33,27 +33,23 @@ pub(crate) struct DhConstants {
     ca: f64,
     sa: f64,
     p: Vector3<f64>,
-    /// A prismatic joint's row: its origin moves along z with the joint value.
-    prismatic: bool,
 }
 
 impl DhConstants {
     pub(crate) fn of(arm: &ArmModel) -> [DhConstants; DOF] {
-        let mut i = 0;
         arm.joints.map(|j| {
             // The same twist values as `ArmModel::chain` uses for the frames.
             let (sa, ca) = j.alpha.sin_cos();
-            let prismatic = arm.prismatic.at(i);
-            i += 1;
-            DhConstants { ca, sa, p: Vector3::new(j.a, -sa * j.d, ca * j.d), prismatic }
+            DhConstants { ca, sa, p: Vector3::new(j.a, -sa * j.d, ca * j.d) }
         })
     }
 
-    /// The origin of the frame in its parent's at joint value `q` (a prismatic joint
-    /// slides it by `q` along its z axis, which is `(0, -sin(alpha), cos(alpha))` there).
+    /// The origin of the frame in its parent's at joint value `q`; a prismatic joint
+    /// (`prismatic`) slides it by `q` along its z axis, which is `(0, -sin(alpha),
+    /// cos(alpha))` there.
     #[inline]
-    fn origin(&self, q: f64) -> Vector3<f64> {
-        if self.prismatic {
+    fn origin(&self, q: f64, prismatic: bool) -> Vector3<f64> {
+        if prismatic {
             self.p + Vector3::new(0.0, -self.sa * q, self.ca * q)
         } else {
             self.p
@@ -119,7 +115,7 @@ impl LinkGeometry {
     /// From the chain's constant DH parts and the joint frames: `R_prev^T R_i` is
     /// `RotX(alpha) RotZ(theta)`, whose first row is `(cos theta, -sin theta, 0)`.
     #[inline]
-    pub(crate) fn from_dh(rows: &[DhConstants; DOF], frames: &[Pose; DOF], q: &JointVector) -> LinkGeometry {
+    pub(crate) fn from_dh(rows: &[DhConstants; DOF], prismatic: Prismatic, frames: &[Pose; DOF], q: &JointVector) -> LinkGeometry {
         let mut prev = Vector3::x();
         let mut prev_is_base = true;
         let links = std::array::from_fn(|i| {
@@ -129,9 +125,8 @@ impl LinkGeometry {
             prev = x.into_owned();
             prev_is_base = false;
             let row = &rows[i];
-            Link { c, s, ca: row.ca, sa: row.sa, p: row.origin(q[i]) }
+            Link { c, s, ca: row.ca, sa: row.sa, p: row.origin(q[i], prismatic.at(i)) }
         });
-        let prismatic = Prismatic(rows.iter().enumerate().fold(0u8, |m, (i, r)| if r.prismatic { m | 1 << i } else { m }));
         LinkGeometry { links, prismatic }
     }
 

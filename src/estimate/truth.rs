@@ -237,7 +237,7 @@ impl TruthModel {
     /// passes share the link transforms and the outward motion.
     fn noiseless(&mut self, state: &JointState, f_ext: &Wrench, frames: &[Pose; DOF], jacobian: &Jacobian, split: bool, combined: bool) {
         let g = self.gravity;
-        let geometry = LinkGeometry::from_dh(&self.dh, frames, &state.q);
+        let geometry = LinkGeometry::from_dh(&self.dh, self.chain.prismatic(), frames, &state.q);
         let moving = LinkMotion::new(&geometry, &state.dq, &state.ddq, &g);
         // The real arm's pass and, for the estimator, the model's with the same motion
         // (feed-forward and gravity compensation in one) side by side.

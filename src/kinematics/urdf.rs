@@ -371,8 +371,7 @@ fn arm_of(robot: &urdf_rs::Robot, at: &Elements, spec: &UrdfArm) -> Result<ArmMo
             // Given in the tip frame; the model keeps the tool in the flange (here: DH frame 7).
             let r = (dh[DOF - 1].inverse() * tip).rotation.into_inner();
             let c = dh[DOF - 1].inverse() * tip * nalgebra::Point3::from(t.com);
-            let i = r * t.inertia_matrix() * r.transpose();
-            LinkInertial { mass: t.mass, com: [c.x, c.y, c.z], inertia: [i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]] }
+            combine(&[(t.mass, c.coords, r * t.inertia_matrix() * r.transpose())])
         }
         None => LinkInertial { mass: 0.0, com: [0.0; 3], inertia: [0.0; 6] },
     };

@@ -52,6 +52,35 @@ fn direct(text: &str, base: &str, tip: &str, q: &JointVector) -> (Pose, Vec<(f64
     (pose, masses)
 }
 
+/// The converted arm's TCP at `q` is the file's own transforms' (to 1e-12 m and rad).
+fn assert_pose_is_the_files(text: &str, base: &str, tip: &str, arm: &ArmModel, q: &JointVector) {
+    let ours = arm.mount.pose() * arm.chain().forward(q);
+    let (theirs, _) = direct(text, base, tip, q);
+    let dp = (ours.translation.vector - theirs.translation.vector).norm();
+    let dr = rotation_difference(&ours, &theirs).norm();
+    assert!(dp < 1e-12 && dr < 1e-12, "{tip} at {q:?}: {dp} m, {dr} rad");
+}
+
+/// The RNEA's gravity torques on the converted arm at `q` are the central difference of
+/// the potential energy of the file's links, placed by the file's own transforms (1e-6).
+fn assert_gravity_is_the_energy_slope(text: &str, base: &str, tip: &str, arm: &ArmModel, q: &JointVector) {
+    let chain = arm.chain();
+    let energy = |q: &JointVector| -> f64 {
+        let (_, masses) = direct(text, base, tip, q);
+        masses.iter().map(|(m, c)| m * crate::estimate::GRAVITY * c.z).sum()
+    };
+    let z = JointVector::zeros();
+    let tau = inverse_dynamics(&chain, &dynamic_links(arm, &chain), &chain.joint_frames(q), &z, &z, &arm.gravity());
+    for i in 0..DOF {
+        let h = 1e-6;
+        let (mut up, mut down) = (*q, *q);
+        up[i] += h;
+        down[i] -= h;
+        let slope = (energy(&up) - energy(&down)) / (2.0 * h);
+        assert!((tau[i] - slope).abs() < 1e-6, "joint {} at {q:?}: RNEA {} against dV/dq {slope}", i + 1, tau[i]);
+    }
+}
+
 fn configs() -> Vec<JointVector> {
     vec![
         JointVector::zeros(),
@@ -66,14 +95,8 @@ fn the_yumi_chain_equals_the_files_own_transforms() {
     for (tip, base) in [("yumi_link_7_r", "yumi_body"), ("yumi_link_7_l", "yumi_body")] {
         let spec = UrdfArm { tip_link: tip.into(), base_link: base.into(), ..yumi_right() };
         let arm = arm_from_urdf(YUMI, &spec).unwrap();
-        let chain = arm.chain();
-        let mount = arm.mount.pose();
         for q in configs() {
-            let ours = mount * chain.forward(&q);
-            let (theirs, _) = direct(YUMI, base, tip, &q);
-            let dp = (ours.translation.vector - theirs.translation.vector).norm();
-            let dr = rotation_difference(&ours, &theirs).norm();
-            assert!(dp < 1e-12 && dr < 1e-12, "{tip} at {q:?}: {dp} m, {dr} rad");
+            assert_pose_is_the_files(YUMI, base, tip, &arm, &q);
         }
         // Limits in chain order: the YuMi's third joint along the chain is ABB axis 7.
         assert_eq!(arm.limits[2], [-2.94087978961, 2.94087978961]);
@@ -87,23 +110,8 @@ fn the_yumi_gravity_torques_are_the_slope_of_its_potential_energy() {
     // into the tilted shoulder's frame) against a central difference of the potential
     // energy of the file's links, placed by the file's own transforms.
     let arm = arm_from_urdf(YUMI, &yumi_right()).unwrap();
-    let chain = arm.chain();
-    let links = dynamic_links(&arm, &chain);
-    let energy = |q: &JointVector| -> f64 {
-        let (_, masses) = direct(YUMI, "yumi_body", "yumi_link_7_r", q);
-        masses.iter().map(|(m, c)| m * crate::estimate::GRAVITY * c.z).sum()
-    };
     for q in configs() {
-        let z = JointVector::zeros();
-        let tau = inverse_dynamics(&chain, &links, &chain.joint_frames(&q), &z, &z, &arm.gravity());
-        for i in 0..DOF {
-            let h = 1e-6;
-            let (mut up, mut down) = (q, q);
-            up[i] += h;
-            down[i] -= h;
-            let slope = (energy(&up) - energy(&down)) / (2.0 * h);
-            assert!((tau[i] - slope).abs() < 1e-6, "joint {} at {q:?}: RNEA {} against dV/dq {slope}", i + 1, tau[i]);
-        }
+        assert_gravity_is_the_energy_slope(YUMI, "yumi_body", "yumi_link_7_r", &arm, &q);
     }
 }
 
@@ -147,19 +155,17 @@ fn the_panda_written_as_a_urdf_reads_back_as_the_same_arm() {
     let arm = arm_from_urdf(&panda_urdf(), &spec).unwrap();
     let (a, b) = (arm.chain(), panda.chain());
     let mount = arm.mount.pose();
-    let z = JointVector::zeros();
     for q in configs() {
         let (pa, pb) = (mount * a.forward(&q), b.forward(&q));
         assert!((pa.translation.vector - pb.translation.vector).norm() < 1e-12, "{q:?}");
         assert!(rotation_difference(&pa, &pb).norm() < 1e-12, "{q:?}");
         // Dynamics too: the inertials moved into the reader's DH frames give the same
-        // torques, with and without gravity.
+        // torques (motion and gravity together).
         let dq = JointVector::from_fn(|i, _| 0.3 - 0.1 * i as f64);
         let ddq = JointVector::from_fn(|i, _| 0.5 * (i as f64) - 1.0);
         let ta = inverse_dynamics(&a, &dynamic_links(&arm, &a), &a.joint_frames(&q), &dq, &ddq, &arm.gravity());
         let tb = inverse_dynamics(&b, &dynamic_links(&panda, &b), &b.joint_frames(&q), &dq, &ddq, &panda.gravity());
         assert!((ta - tb).abs().max() < 1e-9, "{q:?}: {ta:?} against {tb:?}");
-        let _ = z;
     }
     assert_eq!(arm.limits, panda.limits);
 }
@@ -217,18 +223,9 @@ fn a_prismatic_joint_reads_slides_and_weighs_as_the_file_says() {
     let arm = arm_from_urdf(&text, &UrdfArm { base_link: "base".into(), tip_link: "flange".into(), joint_order: None, tool: FixedFrame::identity(), tool_inertial: None }).unwrap();
     assert_eq!(arm.prismatic, Prismatic(1));
     let chain = arm.chain();
-    let mount = arm.mount.pose();
-    let links = dynamic_links(&arm, &chain);
-    let energy = |q: &JointVector| -> f64 {
-        let (_, masses) = direct(&text, "base", "flange", q);
-        masses.iter().map(|(m, c)| m * crate::estimate::GRAVITY * c.z).sum()
-    };
     for mut q in configs() {
         q[0] = 0.3 * q[0].sin();
-        let ours = mount * chain.forward(&q);
-        let (theirs, _) = direct(&text, "base", "flange", &q);
-        assert!((ours.translation.vector - theirs.translation.vector).norm() < 1e-12, "{q:?}");
-        assert!(rotation_difference(&ours, &theirs).norm() < 1e-12, "{q:?}");
+        assert_pose_is_the_files(&text, "base", "flange", &arm, &q);
         // The Jacobian's first column is the rail's axis (in DH frame 0), no rotation.
         let j = chain.jacobian(&q);
         let h = 1e-6;
@@ -238,15 +235,7 @@ fn a_prismatic_joint_reads_slides_and_weighs_as_the_file_says() {
         let v = (chain.forward(&up).translation.vector - chain.forward(&down).translation.vector) / (2.0 * h);
         assert!((j.fixed_view::<3, 1>(0, 0) - v).norm() < 1e-8 && j.fixed_view::<3, 1>(3, 0).norm() == 0.0, "{j}");
         // Gravity on the rail is the slope of the potential energy along it.
-        let z = JointVector::zeros();
-        let tau = inverse_dynamics(&chain, &links, &chain.joint_frames(&q), &z, &z, &arm.gravity());
-        for i in 0..DOF {
-            let (mut up, mut down) = (q, q);
-            up[i] += h;
-            down[i] -= h;
-            let slope = (energy(&up) - energy(&down)) / (2.0 * h);
-            assert!((tau[i] - slope).abs() < 1e-6, "joint {} at {q:?}: RNEA {} against dV/dq {slope}", i + 1, tau[i]);
-        }
+        assert_gravity_is_the_energy_slope(&text, "base", "flange", &arm, &q);
     }
 }
 
@@ -274,27 +263,8 @@ fn parallel_and_collinear_axes_convert_exactly() {
     }
     text += "</robot>";
     let arm = arm_from_urdf(&text, &UrdfArm { base_link: "l0".into(), tip_link: "l7".into(), joint_order: None, tool: FixedFrame::identity(), tool_inertial: None }).unwrap();
-    let chain = arm.chain();
-    let mount = arm.mount.pose();
-    let links = dynamic_links(&arm, &chain);
-    let energy = |q: &JointVector| -> f64 {
-        let (_, masses) = direct(&text, "l0", "l7", q);
-        masses.iter().map(|(m, c)| m * crate::estimate::GRAVITY * c.z).sum()
-    };
     for q in configs() {
-        let ours = mount * chain.forward(&q);
-        let (theirs, _) = direct(&text, "l0", "l7", &q);
-        assert!((ours.translation.vector - theirs.translation.vector).norm() < 1e-12, "{q:?}");
-        assert!(rotation_difference(&ours, &theirs).norm() < 1e-12, "{q:?}");
-        let z = JointVector::zeros();
-        let tau = inverse_dynamics(&chain, &links, &chain.joint_frames(&q), &z, &z, &arm.gravity());
-        for i in 0..DOF {
-            let h = 1e-6;
-            let (mut up, mut down) = (q, q);
-            up[i] += h;
-            down[i] -= h;
-            let slope = (energy(&up) - energy(&down)) / (2.0 * h);
-            assert!((tau[i] - slope).abs() < 1e-6, "joint {} at {q:?}: RNEA {} against dV/dq {slope}", i + 1, tau[i]);
-        }
+        assert_pose_is_the_files(&text, "l0", "l7", &arm, &q);
+        assert_gravity_is_the_energy_slope(&text, "l0", "l7", &arm, &q);
     }
 }
