@@ -121,6 +121,7 @@ macro_rules! errln {
 
 mod calibrate;
 mod check;
+mod diagnostics;
 mod compile;
 mod emit_rapid;
 mod estimate;
@@ -152,6 +153,8 @@ use skillc::library::{Diag, Library, SourceId};
 use skillc::link::{Linked, LinkOptions};
 use skillc::plan::{self, Plan};
 use skillc::program::Program;
+
+pub use diagnostics::{report, report_errors, report_file};
 
 /// skillc: force-supervised robot assembly skills, checked before anything moves.
 #[derive(Debug, Parser)]
@@ -396,68 +399,6 @@ pub fn load(args: &LibraryArgs, files: &[PathBuf]) -> Result<(Library, Vec<Sourc
     Ok((lib, ids, dir_ids))
 }
 
-/// At most this many diagnostics are rendered with source snippets (rendering reads the
-/// source from its start, so thousands of them would take long); all are counted, and
-/// `--format json` lists all.
-pub const MAX_RENDERED: usize = 200;
-
-/// Prints diagnostics in `format`; returns (errors, warnings).
-pub fn report(lib: &Library, diags: &[Diag], format: Format) -> (usize, usize) {
-    let mut errors = 0;
-    let mut warnings = 0;
-    let mut flat = Vec::new();
-    let mut rendered = 0;
-    // One line index per source: flattening each diagnostic from the text's start would be
-    // quadratic in a file with many of them.
-    let mut indexes: std::collections::HashMap<SourceId, diagnostic::LineIndex> = std::collections::HashMap::new();
-    let linted: Vec<Diag> = diags.iter().filter_map(apply_cli_lints).collect();
-    for d in &linted {
-        let Some(src) = lib.source(d.source) else { continue };
-        if diagnostic::is_error(&d.error) {
-            errors += 1;
-        } else {
-            warnings += 1;
-        }
-        match format {
-            Format::Human if rendered < MAX_RENDERED => {
-                rendered += 1;
-                let index = indexes.entry(d.source).or_insert_with(|| diagnostic::LineIndex::new(&src.text));
-                err!("{}", diagnostic::render_indexed(&d.error, &src.path, &src.text, index));
-            }
-            Format::Human => {}
-            Format::Json => {
-                let index = indexes.entry(d.source).or_insert_with(|| diagnostic::LineIndex::new(&src.text));
-                flat.push(diagnostic::flatten_indexed(&d.error, &src.path, &src.text, index));
-            }
-        }
-    }
-    match format {
-        Format::Human => {
-            if errors + warnings > rendered {
-                errln!("... {} more not shown (`--format json` lists all)", errors + warnings - rendered);
-            }
-            if errors + warnings > 0 {
-                errln!("{}", summary(errors, warnings));
-            }
-        }
-        Format::Json if envelope_diagnostics(&mut flat) => {}
-        Format::Json => match serde_json::to_string_pretty(&flat) {
-            Ok(s) => outln!("{s}"),
-            Err(e) => errln!("error: cannot serialize diagnostics: {e}"),
-        },
-    }
-    (errors, warnings)
-}
-
-fn summary(errors: usize, warnings: usize) -> String {
-    let plural = |n: usize, w: &str| format!("{n} {w}{}", if n == 1 { "" } else { "s" });
-    match (errors, warnings) {
-        (0, w) => plural(w, "warning"),
-        (e, 0) => plural(e, "error"),
-        (e, w) => format!("{}, {}", plural(e, "error"), plural(w, "warning")),
-    }
-}
-
 /// Writes `text` to `path` atomically (a temporary file in the target directory, renamed),
 /// or to stdout when `path` is None.
 pub fn write_output(path: Option<&std::path::Path>, text: &str) -> Result<(), ExitCode> {
@@ -484,37 +425,6 @@ pub fn read_text(path: &Path) -> Result<String, ExitCode> {
         errln!("error: cannot read `{}`: {e}", path.display());
         ExitCode::from(EXIT_USAGE)
     })
-}
-
-/// Prints diagnostics about one file (a plan, cell, scene or trace) in `format`; returns
-/// the number of errors.
-pub fn report_file(diags: &[&dyn Diagnostic], file: &str, text: &str, format: Format) -> usize {
-    let errors = diags.iter().filter(|d| diagnostic::is_error(**d)).count();
-    match format {
-        Format::Human => {
-            let index = diagnostic::LineIndex::new(text);
-            for d in diags {
-                err!("{}", diagnostic::render_indexed(*d, file, text, &index));
-            }
-        }
-        Format::Json => {
-            let index = diagnostic::LineIndex::new(text);
-            let mut flat: Vec<_> = diags.iter().map(|d| diagnostic::flatten_indexed(*d, file, text, &index)).collect();
-            if !envelope_diagnostics(&mut flat) {
-                match serde_json::to_string_pretty(&flat) {
-                    Ok(s) => outln!("{s}"),
-                    Err(e) => errln!("error: cannot serialize diagnostics: {e}"),
-                }
-            }
-        }
-    }
-    errors
-}
-
-/// [`report_file`] for a slice of one concrete diagnostic type.
-pub fn report_errors<E: Diagnostic>(errs: &[E], file: &str, text: &str, format: Format) -> usize {
-    let d: Vec<&dyn Diagnostic> = errs.iter().map(|e| e as &dyn Diagnostic).collect();
-    report_file(&d, file, text, format)
 }
 
 /// The checked skill templates: the standard library plus `--skills` directories. Library

@@ -135,3 +135,35 @@ fn explain_reports_every_action() {
     assert!(text.contains("- PickUpAndInsert: fits PickUp Insert, but another skill was chosen"));
     assert_eq!(text.lines().filter(|l| !l.starts_with(' ') && l.contains(" at /Assembly")).count(), 20);
 }
+
+/// A plan of `n` Inserts of one part after each other: every Insert after the first moves
+/// the part its predecessor let go of (`open_gripper_handover`).
+fn sibling_inserts(n: usize) -> String {
+    let target = "<Target><PoseWrench>410 0 110 180 0 0 0 0 0 0 0 0</PoseWrench><Tolerance>1 1 1 2 2 2 5 5 5 0.5 0.5 0.5</Tolerance></Target>";
+    let actions: String = (0..n)
+        .map(|i| format!("<Action name=\"Insert {i}\" activity=\"Insert\" speed=\"50\" mecUnit=\"ROB_R\">{target}<Target><Offset trans=\"0 0 -60\"/></Target></Action>\n"))
+        .collect();
+    format!("<Assembly name=\"root\"><Part name=\"fixture\"/><Part name=\"p\">{actions}</Part></Assembly>\n")
+}
+
+#[test]
+fn a_warning_repeated_many_times_is_shown_ten_times_and_counted() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let plan = dir.path().join("siblings.xml");
+    std::fs::write(&plan, sibling_inserts(15)).expect("plan written");
+    let plan = plan.to_str().expect("utf-8 path");
+    let human = skillc(&["link", plan]);
+    assert!(human.status.success(), "warnings only: {}", String::from_utf8_lossy(&human.stderr));
+    let err = String::from_utf8_lossy(&human.stderr);
+    // 14 warnings (every Insert after the first): the first ten in full, in plan order.
+    let shown: Vec<&str> = err.lines().filter(|l| l.contains("moves p with the gripper open")).collect();
+    assert_eq!(shown.len(), 10, "{err}");
+    // (Named by skill instance: Insert #2 is the second action.)
+    assert!(shown[0].contains("Insert 2 moves p") && shown[9].contains("Insert 11 moves p"), "{err}");
+    assert!(!err.contains("Insert 12 moves p"), "{err}");
+    assert!(err.contains("note: 4 more `skillc::link::open_gripper_handover` warnings in"), "{err}");
+    // The JSON diagnostics list every one.
+    let json = skillc(&["link", plan, "--format", "json"]);
+    let out = stdout(&json);
+    assert_eq!(out.matches("\"skillc::link::open_gripper_handover\"").count(), 14, "{out}");
+}

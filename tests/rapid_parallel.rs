@@ -64,6 +64,14 @@ fn assert_same(name: &str, prog: &RapidProgram, opts: &Options) -> (Emitted, usi
         assert_eq!(par.main.text, seq.main.text, "{name}: main module, {threads} threads");
         assert_eq!(par.background, seq.background, "{name}: background module, {threads} threads");
         assert_eq!(par.map, seq.map, "{name}: source map, {threads} threads");
+        // Streamed: a large module's PROCs go through the spill file on more than one
+        // thread, and come out where the sequential module has them.
+        let mut out = Vec::new();
+        let streamed = pool(threads).install(|| skillc::rapid::emit_to(prog, opts, &mut out)).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        assert!(out == seq.main.text.as_bytes(), "{name}: streamed main module, {threads} threads");
+        assert_eq!(streamed.bytes, seq.main.text.len(), "{name}: streamed bytes, {threads} threads");
+        assert_eq!(streamed.background, seq.background, "{name}: streamed background module, {threads} threads");
+        assert_eq!(streamed.map, seq.map, "{name}: streamed source map, {threads} threads");
     }
     let before = parallel_fallbacks();
     let auto = emit_scheduled(prog, opts, Schedule::Parallel).unwrap_or_else(|e| panic!("{name}: {e:?}"));

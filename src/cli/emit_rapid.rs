@@ -225,8 +225,7 @@ pub fn run(args: &Args) -> ExitCode {
         (Ok(o), Ok(s)) => (o, s),
         (Err(c), _) | (_, Err(c)) => return c,
     };
-    let model = adapt::from_program(&program, &cell, &setup);
-    drop(program);
+    let model = adapt::into_model(program, &cell, &setup);
     let p = paths(args, &opts.module, &opts.background_module);
     // The motion module is written straight into its destination (a temporary file beside
     // it, or stdout) as the emitter assembles it; emission errors are found before the

@@ -10,7 +10,7 @@ use super::model::{self, ArmProgram, Control, Coordination, Node, RapidProgram, 
 use crate::cell::Cell;
 use crate::dims::NDIMS;
 use crate::ir::ControlMode;
-use crate::program::{NetState, ParametrizedSkill, Program, SkillRef, TrajectoryState};
+use crate::program::{NetState, ParametrizedSkill, Program, SkillRef, TaskInfo, TrajectoryState};
 use crate::span::Span;
 
 /// What the cell file does not say about the RAPID side of each arm.
@@ -102,8 +102,8 @@ fn label(s: &ParametrizedSkill) -> String {
     format!("{} #{}", s.template, s.number)
 }
 
-fn instances(program: &Program, s: &ParametrizedSkill) -> Vec<SkillInstance> {
-    let task = program.tasks.get(s.task).map_or_else(String::new, |t| t.name.clone());
+fn instances(tasks: &[TaskInfo], s: &ParametrizedSkill) -> Vec<SkillInstance> {
+    let task = tasks.get(s.task).map_or_else(String::new, |t| t.name.clone());
     let actions: Vec<String> =
         if s.actions.is_empty() { vec!["inserted transfer".to_string()] } else { s.actions.iter().map(|a| a.name.clone()).collect() };
     let n_parts = s.parts.len();
@@ -161,6 +161,58 @@ fn instances(program: &Program, s: &ParametrizedSkill) -> Vec<SkillInstance> {
 
 /// The emitter's view of `program` for `cell` and `setup`.
 pub fn from_program(program: &Program, cell: &Cell, setup: &Setup) -> RapidProgram {
+    let (mut model, places) = layout(program, cell, setup);
+    for (ai, a) in program.arms.iter().enumerate() {
+        places.fill(&mut model, ai, a.skills.iter().enumerate().map(|(si, s)| (si, instances(&program.tasks, s))));
+    }
+    model
+}
+
+/// [`from_program`] of a program that is no longer needed: each parametrized skill is freed
+/// as soon as its instances are built, so a large program and its model are never both in
+/// memory in full.
+pub fn into_model(mut program: Program, cell: &Cell, setup: &Setup) -> RapidProgram {
+    let (mut model, places) = layout(&program, cell, setup);
+    let Program { arms: program_arms, tasks, .. } = &mut program;
+    for (ai, a) in program_arms.iter_mut().enumerate() {
+        let skills = std::mem::take(&mut a.skills);
+        places.fill(&mut model, ai, skills.into_iter().enumerate().map(|(si, s)| (si, instances(tasks, &s))));
+    }
+    model
+}
+
+/// Where the sync points go in each arm's sequence, and the arms' places in the model.
+struct Places {
+    index: Vec<Option<usize>>,
+    waits: HashMap<SkillRef, Vec<usize>>,
+    signals: HashMap<SkillRef, Vec<usize>>,
+    starts: HashMap<SkillRef, Vec<usize>>,
+    stops: HashMap<SkillRef, Vec<usize>>,
+}
+
+impl Places {
+    /// The steps of program arm `ai` from its skills' instances, in order, with the sync
+    /// points around them.
+    fn fill(&self, model: &mut RapidProgram, ai: usize, skills: impl Iterator<Item = (usize, Vec<SkillInstance>)>) {
+        let Some(mi) = self.index.get(ai).copied().flatten() else { return };
+        let none: Vec<usize> = Vec::new();
+        let mut steps = Vec::new();
+        for (si, instances) in skills {
+            let here = SkillRef { arm: ai, skill: si };
+            steps.extend(self.waits.get(&here).unwrap_or(&none).iter().map(|k| Step::Sync(*k)));
+            steps.extend(self.starts.get(&here).unwrap_or(&none).iter().map(|k| Step::Sync(*k)));
+            steps.extend(instances.into_iter().map(Step::Skill));
+            steps.extend(self.stops.get(&here).unwrap_or(&none).iter().map(|k| Step::Sync(*k)));
+            steps.extend(self.signals.get(&here).unwrap_or(&none).iter().map(|k| Step::Sync(*k)));
+        }
+        if let Some(arm) = model.arms.get_mut(mi) {
+            arm.steps = steps;
+        }
+    }
+}
+
+/// The model's arms (without steps) and sync points, and where the sync points go.
+fn layout(program: &Program, cell: &Cell, setup: &Setup) -> (RapidProgram, Places) {
     // Arms with work, in the program's order; old index -> new index.
     let mut index = vec![None; program.arms.len()];
     let mut arms = Vec::new();
@@ -226,19 +278,5 @@ pub fn from_program(program: &Program, cell: &Cell, setup: &Setup) -> RapidProgr
             stops.entry(SkillRef { arm: s.arm, skill: s.last }).or_default().push(k + 1);
         }
     }
-    let none: Vec<usize> = Vec::new();
-    for (ai, a) in program.arms.iter().enumerate() {
-        let Some(mi) = index[ai] else { continue };
-        let mut steps = Vec::new();
-        for (si, s) in a.skills.iter().enumerate() {
-            let here = SkillRef { arm: ai, skill: si };
-            steps.extend(waits.get(&here).unwrap_or(&none).iter().map(|k| Step::Sync(*k)));
-            steps.extend(starts.get(&here).unwrap_or(&none).iter().map(|k| Step::Sync(*k)));
-            steps.extend(instances(program, s).into_iter().map(Step::Skill));
-            steps.extend(stops.get(&here).unwrap_or(&none).iter().map(|k| Step::Sync(*k)));
-            steps.extend(signals.get(&here).unwrap_or(&none).iter().map(|k| Step::Sync(*k)));
-        }
-        arms[mi].steps = steps;
-    }
-    RapidProgram { name: program.application.clone(), arms, syncs: points }
+    (RapidProgram { name: program.application.clone(), arms, syncs: points }, Places { index, waits, signals, starts, stops })
 }

@@ -31,6 +31,7 @@ mod names;
 mod parallel;
 mod sequence;
 mod skill;
+mod spill;
 pub(in crate::rapid) mod turn;
 mod spiral;
 mod validate;
@@ -44,6 +45,7 @@ use sequence::{end_procs, pad_proc, sync_subset};
 use skill::angdiff_func;
 use names::Names;
 use parallel::InstPre;
+use spill::Spill;
 
 /// Result codes a skill leaves in `n_result` (and an arm in `n_skc_outcome`).
 pub const RESULTS: &[(&str, i32, &str)] = &[
@@ -174,9 +176,17 @@ pub fn emit(prog: &RapidProgram, opts: &Options) -> Result<Emitted, Vec<RapidErr
 
 /// [`emit`] with the skill PROCs written as `schedule` says.
 pub fn emit_scheduled(prog: &RapidProgram, opts: &Options, schedule: Schedule) -> Result<Emitted, Vec<RapidError>> {
-    let p = pieces(prog, opts, schedule)?;
-    let text = parallel::concat_parallel(&p.main);
-    drop(p.main);
+    let p = pieces(prog, opts, schedule, None)?;
+    let mut texts = Vec::with_capacity(p.main.len());
+    for piece in p.main {
+        match piece {
+            Piece::Text(t) => texts.push(t),
+            // Nothing spills without a spill file, which only `emit_to` gives.
+            Piece::Spilled(_) => {}
+        }
+    }
+    let text = parallel::concat_parallel(&texts);
+    drop(texts);
     Ok(Emitted { main: Module { name: opts.module.clone(), text }, background: p.background, map: p.map, warnings: p.warnings })
 }
 
@@ -205,23 +215,53 @@ pub struct Streamed {
 }
 
 /// Emits the motion module into `out`, piece by piece as it was assembled (never joined into
-/// one string: a large module is written without a second copy of it in memory), and
-/// returns the rest. Errors are found before anything is written.
+/// one string), and returns the rest. A large module's skill PROCs wait in a temporary file
+/// while the declarations before them are completed ([`spill`]), so its text is never in
+/// memory as a whole. Errors are found before anything is written.
 pub fn emit_to(prog: &RapidProgram, opts: &Options, out: &mut dyn std::io::Write) -> Result<Streamed, EmitToError> {
-    let p = pieces(prog, opts, Schedule::Auto).map_err(EmitToError::Rapid)?;
+    let large = prog.arms.iter().flat_map(|a| &a.steps).filter(|s| matches!(s, Step::Skill(_))).nth(PARALLEL_MIN - 1).is_some();
+    let mut spill = if large { Some(Spill::new().map_err(EmitToError::Io)?) } else { None };
+    let p = pieces(prog, opts, Schedule::Auto, spill.as_mut()).map_err(EmitToError::Rapid)?;
     let mut bytes = 0;
     for part in p.main {
-        out.write_all(part.as_bytes()).map_err(EmitToError::Io)?;
-        bytes += part.len();
-        // Each piece is freed once written.
-        drop(part);
+        match part {
+            Piece::Text(t) => {
+                out.write_all(t.as_bytes()).map_err(EmitToError::Io)?;
+                bytes += t.len();
+                // Each piece is freed once written.
+                drop(t);
+            }
+            Piece::Spilled(_) => {
+                if let Some(s) = spill.take() {
+                    bytes += usize::try_from(s.len()).unwrap_or(usize::MAX);
+                    s.copy_to(out).map_err(EmitToError::Io)?;
+                }
+            }
+        }
     }
     Ok(Streamed { name: opts.module.clone(), bytes, background: p.background, map: p.map, warnings: p.warnings })
 }
 
+/// One piece of the motion module's text.
+pub(super) enum Piece {
+    /// Text in memory.
+    Text(String),
+    /// The text of the spill file (this many bytes), which goes here.
+    Spilled(u64),
+}
+
+impl Piece {
+    fn len(&self) -> usize {
+        match self {
+            Piece::Text(t) => t.len(),
+            Piece::Spilled(n) => usize::try_from(*n).unwrap_or(usize::MAX),
+        }
+    }
+}
+
 /// The emitted modules with the motion module's text in pieces, in module order.
 pub(super) struct Pieces {
-    main: Vec<String>,
+    main: Vec<Piece>,
     background: Option<Module>,
     map: SourceMap,
     warnings: Vec<RapidError>,
@@ -229,8 +269,8 @@ pub(super) struct Pieces {
 
 /// A motion module larger than the controller's program memory (`opts.program_memory`) as
 /// a warning with its size.
-fn memory_warning(main: &[String], opts: &Options, prog: &RapidProgram) -> Vec<RapidError> {
-    let bytes: usize = main.iter().map(String::len).sum();
+fn memory_warning(main: &[Piece], opts: &Options, prog: &RapidProgram) -> Vec<RapidError> {
+    let bytes: usize = main.iter().map(Piece::len).sum();
     if opts.program_memory == 0 || bytes <= opts.program_memory {
         return Vec::new();
     }
@@ -238,7 +278,7 @@ fn memory_warning(main: &[String], opts: &Options, prog: &RapidProgram) -> Vec<R
     vec![RapidError::ProgramMemory { module: opts.module.clone(), bytes, limit: opts.program_memory, instances, location: first_span(prog) }]
 }
 
-fn pieces(prog: &RapidProgram, opts: &Options, schedule: Schedule) -> Result<Pieces, Vec<RapidError>> {
+fn pieces(prog: &RapidProgram, opts: &Options, schedule: Schedule, spill: Option<&mut Spill>) -> Result<Pieces, Vec<RapidError>> {
     let mut namer = Namer::new();
     for f in FIXED {
         namer.reserve(f);
@@ -251,7 +291,7 @@ fn pieces(prog: &RapidProgram, opts: &Options, schedule: Schedule) -> Result<Pie
     if !e.errors.is_empty() {
         return Err(e.errors);
     }
-    let mut out = e.module(schedule);
+    let mut out = e.module(schedule, spill);
     if !e.errors.is_empty() {
         return Err(e.errors);
     }
@@ -329,7 +369,7 @@ impl<'a> Emitter<'a> {
         }
     }
 
-    fn module(&mut self, schedule: Schedule) -> Pieces {
+    fn module(&mut self, schedule: Schedule, spill: Option<&mut Spill>) -> Pieces {
         let prog = self.prog;
         let opts = self.opts;
         let indent = indent_of(opts);
@@ -405,8 +445,8 @@ impl<'a> Emitter<'a> {
         }
         end_procs(&mut procs, prog.arms.len() > 1);
         if parallel {
-            if let Some(chunks) = self.parallel_skills(&items, &arm_names) {
-                return self.assemble(procs, chunks, &arm_names, needs_force);
+            if let Some((chunks, spilled)) = self.parallel_skills(&items, &arm_names, spill) {
+                return self.assemble(procs, chunks, spilled, &arm_names, needs_force);
             }
         }
         procs.reserve_regions(states.saturating_add(instances.saturating_mul(3)).min(1 << 24));
@@ -425,7 +465,7 @@ impl<'a> Emitter<'a> {
         let head_lines = head.lines();
         let (text, mut entries) = head.finish();
         let (proc_text, proc_regions) = procs.finish();
-        let parts = vec![text, proc_text, "ENDMODULE\n".to_string()];
+        let parts = vec![Piece::Text(text), Piece::Text(proc_text), Piece::Text("ENDMODULE\n".to_string())];
         entries.reserve(proc_regions.len());
         for mut r in proc_regions {
             r.start_line += head_lines;
@@ -436,7 +476,7 @@ impl<'a> Emitter<'a> {
     }
 
     /// The background module and the source map around the motion module's text.
-    fn finish_module(&self, main: Vec<String>, entries: Vec<MapEntry>, arm_names: &[ArmNames], needs_force: bool) -> Pieces {
+    fn finish_module(&self, main: Vec<Piece>, entries: Vec<MapEntry>, arm_names: &[ArmNames], needs_force: bool) -> Pieces {
         let mut map = SourceMap { entries };
         let background = if needs_force {
             let (m, regions) = background::module(self.prog, self.opts, arm_names);

@@ -14,6 +14,8 @@ pub struct Writer {
     indent: usize,
     level: usize,
     out: String,
+    /// Bytes handed out by [`Writer::drain_text`] (lines and regions stay counted).
+    drained: usize,
     lines: usize,
     /// Source-map regions opened and not yet closed: their indices in `regions`.
     open: Vec<usize>,
@@ -35,6 +37,7 @@ impl Writer {
             indent,
             level: 0,
             out: String::with_capacity(bytes),
+            drained: 0,
             lines: 0,
             open: Vec::new(),
             regions: Vec::new(),
@@ -47,7 +50,21 @@ impl Writer {
         self.regions.reserve(n);
     }
 
-    /// Bytes written so far.
+    /// Hands the text written so far to `take` and frees it; the line count and the
+    /// source-map regions stay as they were, so the writer's later lines and regions are
+    /// numbered as if the text were still there.
+    pub fn drain_text(&mut self, take: impl FnOnce(&str)) {
+        take(&self.out);
+        self.drained += self.out.len();
+        self.out = String::new();
+    }
+
+    /// Bytes handed out by [`Writer::drain_text`].
+    pub fn drained(&self) -> usize {
+        self.drained
+    }
+
+    /// Bytes written since the last [`Writer::drain_text`].
     pub fn len(&self) -> usize {
         self.out.len()
     }

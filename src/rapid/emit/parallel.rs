@@ -4,6 +4,9 @@
 #[allow(clippy::wildcard_imports)]
 use super::*;
 
+/// Longest run of instances written on one thread when the PROCs are spilled.
+const SPILLED_RUN: usize = 256;
+
 /// What the sequential pass decides for an instance before its PROCs are written in
 /// parallel: its task frame and speed names, and the declarations of those it is the
 /// first to use (they go before its own, as in the sequential module).
@@ -32,7 +35,11 @@ impl<'a> Emitter<'a> {
     /// Only the task frames and speeds are decided here first, in module order: they are
     /// shared between instances and declared where first used. Everything else an instance
     /// writes depends on itself and the names given out before its PROCs.
-    pub(super) fn parallel_skills(&mut self, items: &[Item<'a>], arm_names: &[ArmNames]) -> Option<Vec<Chunk>> {
+    ///
+    /// With a `spill`, the runs are written a few at a time and each one's PROC text goes to
+    /// the spill file as soon as its turn comes (the runs' declarations stay: they come
+    /// first in the module). The second value says whether the PROCs were spilled.
+    pub(super) fn parallel_skills(&mut self, items: &[Item<'a>], arm_names: &[ArmNames], mut spill: Option<&mut Spill>) -> Option<(Vec<Chunk>, bool)> {
         let mark = match &self.namer {
             Names::Global(n) => n.mark(),
             Names::Local(_) => return None,
@@ -56,13 +63,13 @@ impl<'a> Emitter<'a> {
             };
             pres.push(InstPre { wobj, frame_const, speed, decls });
         }
-        let run = (items.len() / (8 * rayon::current_num_threads().max(1))).clamp(8, 4096);
+        let threads = rayon::current_num_threads().max(1);
+        // Spilled, smaller runs keep less text in memory at once; the text is the same for
+        // any run length (the names are checked to be the sequential ones below).
+        let run = (items.len() / (8 * threads)).clamp(8, if spill.is_some() { SPILLED_RUN } else { 4096 });
         let this: &Emitter<'a> = self;
         let Names::Global(base) = &this.namer else { return None };
-        let chunks: Vec<(Names<'_>, Chunk)> = items
-            .par_chunks(run)
-            .zip(pres.par_chunks(run))
-            .map(|(its, ps)| {
+        let write_run = |(its, ps): (&[Item<'a>], &[InstPre])| {
                 let mut local = LocalNamer::new(base);
                 let (names, states, n) = its.iter().fold((0usize, 0usize, 0usize), |(a, s, n), (_, i, _)| (a + names_of(i), s + i.states.len(), n + 1));
                 local.reserve_names(names.min(1 << 24));
@@ -78,16 +85,34 @@ impl<'a> Emitter<'a> {
                     e.skill_procs(&mut procs, arm, ai + 1, names, inst, coordinated, Some(pre));
                 }
                 (e.namer, Chunk { decls: e.decls, procs, errors: e.errors, max_retry_edges: e.max_retry_edges, uses_angles: e.uses_angles })
-            })
-            .collect();
+        };
+        let chunks: Vec<(Names<'_>, Chunk)> = match spill.as_deref_mut() {
+            None => items.par_chunks(run).zip(pres.par_chunks(run)).map(write_run).collect(),
+            Some(file) => {
+                // A window of two runs per thread: every thread busy, little text waiting.
+                let window = run.saturating_mul(2 * threads);
+                let mut all = Vec::with_capacity(items.len().div_ceil(run));
+                for (its, ps) in items.chunks(window).zip(pres.chunks(window)) {
+                    let mut done: Vec<(Names<'_>, Chunk)> = its.par_chunks(run).zip(ps.par_chunks(run)).map(write_run).collect();
+                    for (_, c) in &mut done {
+                        c.procs.drain_text(|t| file.push(t));
+                    }
+                    all.append(&mut done);
+                }
+                all
+            }
+        };
         let locals: Vec<&LocalNamer> = chunks.iter().filter_map(|(n, _)| if let Names::Local(n) = n { Some(n) } else { None }).collect();
         let same = locals.len() == chunks.len() && LocalNamer::all_distinct(&locals);
         drop(locals);
         let chunks: Vec<Chunk> = chunks.into_iter().map(|(_, c)| c).collect();
         if same {
-            return Some(chunks);
+            return Some((chunks, spill.is_some()));
         }
         drop(chunks);
+        if let Some(file) = spill {
+            file.clear();
+        }
         // Only the frames and speeds decided above were named since the mark, and nothing
         // else filled these tables.
         if let Names::Global(n) = &mut self.namer {
@@ -106,7 +131,9 @@ impl<'a> Emitter<'a> {
     /// variables, the sequence PROCs, each run's PROCs, as pieces in module order (joined
     /// only for callers that want one string), the runs' source-map regions moved down by
     /// the lines before them.
-    pub(super) fn assemble(&mut self, procs: Writer, chunks: Vec<Chunk>, arm_names: &[ArmNames], needs_force: bool) -> Pieces {
+    /// With `spilled`, the runs' PROC text is in the spill file, and the piece that stands
+    /// for it goes where they would be.
+    pub(super) fn assemble(&mut self, procs: Writer, chunks: Vec<Chunk>, spilled: bool, arm_names: &[ArmNames], needs_force: bool) -> Pieces {
         let opts = self.opts;
         let indent = indent_of(opts);
         let mut decl_parts = Vec::with_capacity(chunks.len());
@@ -127,15 +154,24 @@ impl<'a> Emitter<'a> {
         if self.uses_angles {
             angdiff_func(&mut tail);
         }
+        // The runs' PROCs follow the sequence PROCs.
+        let first_run = decl_parts.len() + 3;
+        let runs = proc_parts.len();
         let parts: Vec<Writer> = std::iter::once(head).chain(decl_parts).chain([state, procs]).chain(proc_parts).chain([tail]).collect();
         let regions: usize = parts.iter().map(|p| p.regions.len()).sum();
         let mut entries = Vec::with_capacity(regions);
         let mut texts = Vec::with_capacity(parts.len() + 1);
         let mut lines = 0;
-        for p in parts {
+        let mut spilled_bytes = 0u64;
+        for (k, p) in parts.into_iter().enumerate() {
             let n = p.lines();
+            spilled_bytes += p.drained() as u64;
             let (t, rs) = p.finish();
-            texts.push(t);
+            if !(spilled && (first_run..first_run + runs).contains(&k)) {
+                texts.push(Piece::Text(t));
+            } else if k + 1 == first_run + runs {
+                texts.push(Piece::Spilled(spilled_bytes));
+            }
             entries.extend(rs.into_iter().map(|mut r| {
                 r.start_line += lines;
                 r.end_line += lines;
@@ -143,7 +179,7 @@ impl<'a> Emitter<'a> {
             }));
             lines += n;
         }
-        texts.push("ENDMODULE\n".to_string());
+        texts.push(Piece::Text("ENDMODULE\n".to_string()));
         self.finish_module(texts, entries, arm_names, needs_force)
     }
 
