@@ -59,6 +59,13 @@ impl Writer {
         self.out = String::new();
     }
 
+    /// Gives back the buffer's room beyond the text written (a writer that is kept after
+    /// an estimate of its size was generous).
+    pub fn shrink(&mut self) {
+        self.out.shrink_to_fit();
+        self.regions.shrink_to_fit();
+    }
+
     /// Bytes handed out by [`Writer::drain_text`].
     pub fn drained(&self) -> usize {
         self.drained

@@ -96,6 +96,7 @@ impl<'a> Emitter<'a> {
                     let mut done: Vec<(Names<'_>, Chunk)> = its.par_chunks(run).zip(ps.par_chunks(run)).map(write_run).collect();
                     for (_, c) in &mut done {
                         c.procs.drain_text(|t| file.push(t));
+                        c.decls.shrink();
                     }
                     all.append(&mut done);
                 }
