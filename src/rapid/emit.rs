@@ -215,9 +215,9 @@ pub struct Streamed {
 }
 
 /// Emits the motion module into `out`, piece by piece as it was assembled (never joined into
-/// one string), and returns the rest. A large module's skill PROCs wait in a temporary file
-/// while the declarations before them are completed ([`spill`]), so its text is never in
-/// memory as a whole. Errors are found before anything is written.
+/// one string), and returns the rest. A large module's skill PROCs wait in an anonymous
+/// temporary file while the declarations before them are completed (docs/rapid.md), so its
+/// text is never in memory as a whole. Errors are found before anything is written.
 pub fn emit_to(prog: &RapidProgram, opts: &Options, out: &mut dyn std::io::Write) -> Result<Streamed, EmitToError> {
     let large = prog.arms.iter().flat_map(|a| &a.steps).filter(|s| matches!(s, Step::Skill(_))).nth(PARALLEL_MIN - 1).is_some();
     let mut spill = if large { Some(Spill::new().map_err(EmitToError::Io)?) } else { None };
