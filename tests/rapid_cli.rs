@@ -139,3 +139,45 @@ fn a_module_past_the_program_memory_is_a_warning_with_its_size() {
     let text = String::from_utf8_lossy(&json.stdout);
     assert!(text.contains("skillc::rapid::program_memory") && text.contains("warning"), "{text}");
 }
+
+#[test]
+fn a_large_module_streams_through_a_temporary_file_and_a_missing_tmpdir_writes_nothing() {
+    // 100 Inserts of one part: more than the 64 instances from which the skill PROCs go
+    // through a temporary file (docs/rapid.md).
+    let target = "<Target><PoseWrench>410 0 110 180 0 0 0 0 0 0 0 0</PoseWrench><Tolerance>1 1 1 2 2 2 5 5 5 0.5 0.5 0.5</Tolerance></Target>";
+    let actions: String = (0..100)
+        .map(|i| format!("<Action name=\"Insert {i}\" activity=\"Insert\" speed=\"50\" mecUnit=\"ROB_R\">{target}<Target><Offset trans=\"0 0 -60\"/></Target></Action>\n"))
+        .collect();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let plan = dir.path().join("large.xml");
+    std::fs::write(&plan, format!("<Assembly name=\"root\"><Part name=\"fixture\"/><Part name=\"p\">{actions}</Part></Assembly>\n")).expect("plan");
+    let run = |tmpdir: &Path, out: &Path| {
+        skillc()
+            .env("TMPDIR", tmpdir)
+            // Two threads: the PROCs are written in parallel runs, the path that spills.
+            .env("RAYON_NUM_THREADS", "2")
+            .args(["emit-rapid", "--force-weights", WEIGHTS, "-o"])
+            .arg(out)
+            .arg(&plan)
+            .output()
+            .expect("runs")
+    };
+    let good = dir.path().join("good/");
+    let ok = run(dir.path(), &good);
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    let main = std::fs::read_to_string(good.join("SkillcMain.mod")).expect("main module");
+    assert!(main.starts_with("MODULE SkillcMain\n") && main.ends_with("ENDMODULE\n"));
+    // Every skill's PROCs are there once, after every declaration.
+    assert_eq!(main.matches("  PROC r_Insert_").count(), 100);
+    let last_decl = main.rfind("\n  CONST ").expect("declarations");
+    let first_proc = main.find("\n  PROC ").expect("PROCs");
+    assert!(last_decl < first_proc, "a declaration after the first PROC");
+    // Without a usable TMPDIR: an error that says so, and no module.
+    let bad = dir.path().join("bad/");
+    std::fs::create_dir_all(&bad).expect("dir");
+    let failed = run(&dir.path().join("no such dir"), &bad);
+    assert!(!failed.status.success());
+    let err = String::from_utf8_lossy(&failed.stderr);
+    assert!(err.contains("the temporary file for the skill PROCs in"), "{err}");
+    assert!(!bad.join("SkillcMain.mod").exists() && !bad.join("SkillcForce.mod").exists());
+}

@@ -22,7 +22,7 @@ pub struct Spill {
 impl Spill {
     /// A new anonymous temporary file (in `TMPDIR`).
     pub fn new() -> std::io::Result<Spill> {
-        Ok(Spill { file: tempfile::tempfile()?, len: 0, error: None })
+        Ok(Spill { file: tempfile::tempfile().map_err(located)?, len: 0, error: None })
     }
 
     /// Appends `text`; a failure is kept for [`Spill::copy_to`] to report.
@@ -32,7 +32,7 @@ impl Spill {
         }
         match self.file.write_all(text.as_bytes()) {
             Ok(()) => self.len += text.len() as u64,
-            Err(e) => self.error = Some(e),
+            Err(e) => self.error = Some(located(e)),
         }
     }
 
@@ -55,12 +55,12 @@ impl Spill {
         if let Some(e) = self.error {
             return Err(e);
         }
-        self.file.seek(SeekFrom::Start(0))?;
+        self.file.seek(SeekFrom::Start(0)).map_err(located)?;
         let mut buf = vec![0u8; COPY_BUFFER];
         let mut left = self.len;
         while left > 0 {
             let want = usize::try_from(left).map_or(COPY_BUFFER, |l| l.min(COPY_BUFFER));
-            let n = self.file.read(buf.get_mut(..want).unwrap_or(&mut []))?;
+            let n = self.file.read(buf.get_mut(..want).unwrap_or(&mut [])).map_err(located)?;
             if n == 0 {
                 return Err(std::io::Error::new(std::io::ErrorKind::UnexpectedEof, "the spilled module text is shorter than written"));
             }
@@ -69,6 +69,12 @@ impl Spill {
         }
         Ok(())
     }
+}
+
+/// `e` saying that it concerns the temporary file, and where that is: a full `TMPDIR` must
+/// not read as a problem with the output file.
+fn located(e: std::io::Error) -> std::io::Error {
+    std::io::Error::new(e.kind(), format!("the temporary file for the skill PROCs in {}: {e}", std::env::temp_dir().display()))
 }
 
 #[cfg(test)]
@@ -88,5 +94,13 @@ mod tests {
         s.copy_to(&mut out).expect("copied");
         let expected = format!("MODULE a\n{}ENDMODULE\n", "x".repeat(3 * COPY_BUFFER + 7));
         assert!(out == expected.as_bytes(), "the text read back differs from the text spilled");
+    }
+
+    #[test]
+    fn a_spill_error_names_the_temporary_file() {
+        let e = located(std::io::Error::new(std::io::ErrorKind::StorageFull, "no space left on device"));
+        assert_eq!(e.kind(), std::io::ErrorKind::StorageFull);
+        let text = e.to_string();
+        assert!(text.starts_with("the temporary file for the skill PROCs in ") && text.ends_with(": no space left on device"), "{text}");
     }
 }
