@@ -70,21 +70,21 @@ impl<'a> Emitter<'a> {
         let this: &Emitter<'a> = self;
         let Names::Global(base) = &this.namer else { return None };
         let write_run = |(its, ps): (&[Item<'a>], &[InstPre])| {
-                let mut local = LocalNamer::new(base);
-                let (names, states, n) = its.iter().fold((0usize, 0usize, 0usize), |(a, s, n), (_, i, _)| (a + names_of(i), s + i.states.len(), n + 1));
-                local.reserve_names(names.min(1 << 24));
-                let mut e = Emitter::new(this.prog, opts, Names::Local(local), Arc::clone(&this.keys), this.uses_force_pers);
-                e.arm_texts.clone_from(&this.arm_texts);
-                e.decls = Writer::with_capacity(&opts.module, indent, names.saturating_mul(110).min(1 << 30));
-                e.decls.set_level(1);
-                let mut procs = Writer::with_capacity(&opts.module, indent, states.saturating_mul(800).saturating_add(n.saturating_mul(1200)).min(1 << 30));
-                procs.reserve_regions(states.saturating_add(n.saturating_mul(3)).min(1 << 24));
-                procs.set_level(1);
-                for (&(ai, inst, coordinated), pre) in its.iter().zip(ps) {
-                    let (Some(arm), Some(names)) = (this.prog.arms.get(ai), arm_names.get(ai)) else { continue };
-                    e.skill_procs(&mut procs, arm, ai + 1, names, inst, coordinated, Some(pre));
-                }
-                (e.namer, Chunk { decls: e.decls, procs, errors: e.errors, max_retry_edges: e.max_retry_edges, uses_angles: e.uses_angles })
+            let mut local = LocalNamer::new(base);
+            let (names, states, n) = its.iter().fold((0usize, 0usize, 0usize), |(a, s, n), (_, i, _)| (a + names_of(i), s + i.states.len(), n + 1));
+            local.reserve_names(names.min(1 << 24));
+            let mut e = Emitter::new(this.prog, opts, Names::Local(local), Arc::clone(&this.keys), this.uses_force_pers);
+            e.arm_texts.clone_from(&this.arm_texts);
+            e.decls = Writer::with_capacity(&opts.module, indent, names.saturating_mul(110).min(1 << 30));
+            e.decls.set_level(1);
+            let mut procs = Writer::with_capacity(&opts.module, indent, states.saturating_mul(800).saturating_add(n.saturating_mul(1200)).min(1 << 30));
+            procs.reserve_regions(states.saturating_add(n.saturating_mul(3)).min(1 << 24));
+            procs.set_level(1);
+            for (&(ai, inst, coordinated), pre) in its.iter().zip(ps) {
+                let (Some(arm), Some(names)) = (this.prog.arms.get(ai), arm_names.get(ai)) else { continue };
+                e.skill_procs(&mut procs, arm, ai + 1, names, inst, coordinated, Some(pre));
+            }
+            (e.namer, Chunk { decls: e.decls, procs, errors: e.errors, max_retry_edges: e.max_retry_edges, uses_angles: e.uses_angles })
         };
         let chunks: Vec<(Names<'_>, Chunk)> = match spill.as_deref_mut() {
             None => items.par_chunks(run).zip(pres.par_chunks(run)).map(write_run).collect(),
@@ -132,6 +132,7 @@ impl<'a> Emitter<'a> {
     /// variables, the sequence PROCs, each run's PROCs, as pieces in module order (joined
     /// only for callers that want one string), the runs' source-map regions moved down by
     /// the lines before them.
+    ///
     /// With `spilled`, the runs' PROC text is in the spill file, and the piece that stands
     /// for it goes where they would be.
     pub(super) fn assemble(&mut self, procs: Writer, chunks: Vec<Chunk>, spilled: bool, arm_names: &[ArmNames], needs_force: bool) -> Pieces {
