@@ -13,6 +13,8 @@ use criterion::{criterion_group, criterion_main, Criterion};
 
 #[path = "../tests/rapid_common/fixtures.rs"]
 mod fixtures;
+#[path = "../tests/rapid_common/plans.rs"]
+mod plans;
 
 use skillc::rapid::model::{Coordination, RapidProgram, Step, SyncPoint};
 use skillc::rapid::{emit_program, Options};
@@ -77,18 +79,9 @@ fn cpu_times(runs: usize) {
     }
 }
 
-/// A plan whose one part has `n` sibling Insert actions of the right arm.
-fn siblings(n: usize) -> String {
-    let target = "<Target><PoseWrench>410 0 110 180 0 0 0 0 0 0 0 0</PoseWrench><Tolerance>1 1 1 2 2 2 5 5 5 0.5 0.5 0.5</Tolerance></Target>";
-    let actions: String = (0..n)
-        .map(|i| format!("<Action name=\"Insert {i}\" activity=\"Insert\" speed=\"50\" mecUnit=\"ROB_R\">{target}<Target><Offset trans=\"0 0 -60\"/></Target></Action>\n"))
-        .collect();
-    format!("<Assembly name=\"root\"><Part name=\"fixture\"/><Part name=\"p\">{actions}</Part></Assembly>\n")
-}
-
 /// The sibling plan linked and adapted for the emitter, as `skillc emit-rapid` does.
 fn sibling_program(n: usize) -> RapidProgram {
-    let plan = skillc::plan::read(&siblings(n)).expect("the sibling plan reads");
+    let plan = skillc::plan::read(&plans::sibling_inserts(n)).expect("the sibling plan reads");
     let compiled = skillc::library::Library::with_stdlib().compile();
     let templates: Vec<_> = compiled.skills.iter().filter_map(|s| s.template.clone()).collect();
     let cell = skillc::cell::Cell::default_dual_arm();

@@ -4,6 +4,9 @@ use std::process::Command;
 
 use skillc::program::Program;
 
+#[path = "rapid_common/plans.rs"]
+mod plans;
+
 const EXAMPLE: &str = "examples/plc_io_module/plan.xml";
 
 fn skillc(args: &[&str]) -> std::process::Output {
@@ -136,21 +139,11 @@ fn explain_reports_every_action() {
     assert_eq!(text.lines().filter(|l| !l.starts_with(' ') && l.contains(" at /Assembly")).count(), 20);
 }
 
-/// A plan of `n` Inserts of one part after each other: every Insert after the first moves
-/// the part its predecessor let go of (`open_gripper_handover`).
-fn sibling_inserts(n: usize) -> String {
-    let target = "<Target><PoseWrench>410 0 110 180 0 0 0 0 0 0 0 0</PoseWrench><Tolerance>1 1 1 2 2 2 5 5 5 0.5 0.5 0.5</Tolerance></Target>";
-    let actions: String = (0..n)
-        .map(|i| format!("<Action name=\"Insert {i}\" activity=\"Insert\" speed=\"50\" mecUnit=\"ROB_R\">{target}<Target><Offset trans=\"0 0 -60\"/></Target></Action>\n"))
-        .collect();
-    format!("<Assembly name=\"root\"><Part name=\"fixture\"/><Part name=\"p\">{actions}</Part></Assembly>\n")
-}
-
 #[test]
 fn a_warning_repeated_many_times_is_shown_ten_times_and_counted() {
     let dir = tempfile::tempdir().expect("temp dir");
     let plan = dir.path().join("siblings.xml");
-    std::fs::write(&plan, sibling_inserts(15)).expect("plan written");
+    std::fs::write(&plan, plans::sibling_inserts(15)).expect("plan written");
     let plan = plan.to_str().expect("utf-8 path");
     let human = skillc(&["link", plan]);
     assert!(human.status.success(), "warnings only: {}", String::from_utf8_lossy(&human.stderr));

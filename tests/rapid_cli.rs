@@ -3,6 +3,9 @@
 use std::path::Path;
 use std::process::Command;
 
+#[path = "rapid_common/plans.rs"]
+mod plans;
+
 fn skillc() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_skillc"));
     c.current_dir(env!("CARGO_MANIFEST_DIR"));
@@ -144,13 +147,9 @@ fn a_module_past_the_program_memory_is_a_warning_with_its_size() {
 fn a_large_module_streams_through_a_temporary_file_and_a_missing_tmpdir_writes_nothing() {
     // 100 Inserts of one part: more than the 64 instances from which the skill PROCs go
     // through a temporary file (docs/rapid.md).
-    let target = "<Target><PoseWrench>410 0 110 180 0 0 0 0 0 0 0 0</PoseWrench><Tolerance>1 1 1 2 2 2 5 5 5 0.5 0.5 0.5</Tolerance></Target>";
-    let actions: String = (0..100)
-        .map(|i| format!("<Action name=\"Insert {i}\" activity=\"Insert\" speed=\"50\" mecUnit=\"ROB_R\">{target}<Target><Offset trans=\"0 0 -60\"/></Target></Action>\n"))
-        .collect();
     let dir = tempfile::tempdir().expect("temp dir");
     let plan = dir.path().join("large.xml");
-    std::fs::write(&plan, format!("<Assembly name=\"root\"><Part name=\"fixture\"/><Part name=\"p\">{actions}</Part></Assembly>\n")).expect("plan");
+    std::fs::write(&plan, plans::sibling_inserts(100)).expect("plan");
     let run = |tmpdir: &Path, out: &Path| {
         skillc()
             .env("TMPDIR", tmpdir)

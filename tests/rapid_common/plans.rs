@@ -57,3 +57,14 @@ pub fn declared(text: &str) -> Vec<String> {
     }
     out
 }
+
+/// A plan of `n` Inserts of one part after each other (the large plan of the streaming
+/// benchmark): every Insert after the first moves the part its predecessor let go of, which
+/// the linker warns about (`open_gripper_handover`).
+pub fn sibling_inserts(n: usize) -> String {
+    let target = "<Target><PoseWrench>410 0 110 180 0 0 0 0 0 0 0 0</PoseWrench><Tolerance>1 1 1 2 2 2 5 5 5 0.5 0.5 0.5</Tolerance></Target>";
+    let actions: String = (0..n)
+        .map(|i| format!("<Action name=\"Insert {i}\" activity=\"Insert\" speed=\"50\" mecUnit=\"ROB_R\">{target}<Target><Offset trans=\"0 0 -60\"/></Target></Action>\n"))
+        .collect();
+    format!("<Assembly name=\"root\"><Part name=\"fixture\"/><Part name=\"p\">{actions}</Part></Assembly>\n")
+}
