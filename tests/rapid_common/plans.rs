@@ -24,7 +24,10 @@ pub fn program(path: &str) -> RapidProgram {
     let cell = Cell::default_dual_arm();
     let linked = link::link(&plan, &cell, &templates, &LinkOptions::default());
     let program = linked.program.unwrap_or_else(|| panic!("{path}: {:?}", linked.diagnostics));
-    adapt::from_program(&program, &cell, &Setup::default())
+    let model = adapt::from_program(&program, &cell, &Setup::default());
+    // `skillc emit-rapid` builds the model from a program it frees as it goes: the same model.
+    assert!(adapt::into_model(program, &cell, &Setup::default()) == model, "{path}: into_model differs from from_program");
+    model
 }
 
 /// The torque-estimation weights of the test fixtures.
