@@ -219,8 +219,9 @@ pub struct Streamed {
 /// temporary file while the declarations before them are completed (docs/rapid.md), so its
 /// text is never in memory as a whole. Errors are found before anything is written.
 pub fn emit_to(prog: &RapidProgram, opts: &Options, out: &mut dyn std::io::Write) -> Result<Streamed, EmitToError> {
-    let large = prog.arms.iter().flat_map(|a| &a.steps).filter(|s| matches!(s, Step::Skill(_))).nth(PARALLEL_MIN - 1).is_some();
-    let mut spill = if large { Some(Spill::new().map_err(EmitToError::Io)?) } else { None };
+    // Only the parallel runs spill; a module written on one thread needs no file.
+    let instances = prog.arms.iter().flat_map(|a| &a.steps).filter(|s| matches!(s, Step::Skill(_))).count();
+    let mut spill = if parallel_for(Schedule::Auto, instances) { Some(Spill::new().map_err(EmitToError::Io)?) } else { None };
     let p = pieces(prog, opts, Schedule::Auto, spill.as_mut()).map_err(EmitToError::Rapid)?;
     let mut bytes = 0;
     for part in p.main {
@@ -297,6 +298,16 @@ fn pieces(prog: &RapidProgram, opts: &Options, schedule: Schedule, spill: Option
     }
     out.warnings = memory_warning(&out.main, opts, prog);
     Ok(out)
+}
+
+/// Whether `schedule` writes the PROCs of a program of `instances` skill instances in
+/// parallel runs (on the current rayon pool).
+fn parallel_for(schedule: Schedule, instances: usize) -> bool {
+    match schedule {
+        Schedule::Sequential => false,
+        Schedule::Parallel => true,
+        Schedule::Auto => instances >= PARALLEL_MIN && rayon::current_num_threads() > 1,
+    }
 }
 
 /// One skill instance in module order: its arm's index, itself, and whether it runs inside
@@ -405,11 +416,7 @@ impl<'a> Emitter<'a> {
                 }
             }
         }
-        let parallel = match schedule {
-            Schedule::Sequential => false,
-            Schedule::Parallel => true,
-            Schedule::Auto => items.len() >= PARALLEL_MIN && rayon::current_num_threads() > 1,
-        };
+        let parallel = parallel_for(schedule, items.len());
         if let Names::Global(n) = &mut self.namer {
             // Written in parallel, the module's own namer gives out only the arms', the
             // sequence's and the frames' names: most of them are the runs'.
